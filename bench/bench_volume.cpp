@@ -1,10 +1,16 @@
 // Benchmark of the volumetric maps: harmonic vs ACAP (and E_s) quality and seconds on
 // generated balls and tetrahedralized real meshes, an ω sweep, and a size sweep.
 // Prints one JSON document on stdout (progress on stderr).
-//   bench_volume [--models DIR] [--quick] [--scaling M1,M2,...] [--no-table] [--no-omega]
+//   bench_volume [--models DIR] [--quick] [--scaling M1,M2,...] [--no-table] [--no-cg]
 //                [--only-sphere]   (table: generated ball and tetgen sphere only)
 //                [--only NAME,...] (real models to run, e.g. man,hand) [--no-generated]
-//                [--fast]          (table: harmonic and ACAP Laplacian-PCG, guarded and not)
+//                [--fast]          (table: harmonic and ACAP Laplacian-PCG: guarded and
+//                                   polished, guarded only, plain)
+//   bench_volume --omega-sweep MODEL [--codomain ball|cube]
+//                (only the ω sweep 0.1 … 0.9 of guarded ACAP on MODEL: "generated" for the
+//                 generated ball, else a libcgal-demo name such as bunny00)
+// --scaling runs the size sweep on generated balls (M half cells per axis, 6·(2M)³ tets: M = 28
+// gives 1.05M); --no-cg leaves Jacobi-CG out of it (slow on the largest sizes).
 // DIR holds the libcgal-demo meshes (default: $BRENIER_MESH_DIR/cgal, else
 // $XDG_CACHE_HOME/brenier/meshes/cgal, else ~/.cache/brenier/meshes/cgal).
 // SPDX-License-Identifier: GPL-3.0-or-later
@@ -24,19 +30,13 @@
 #include "brenier/volume/boundary_map.h"
 #include "brenier/volume/tetrahedralize.h"
 #include "brenier/volume/volumetric_map.h"
+#include "bench_support.h"
 
 using namespace brenier;
 using nlohmann::json;
 namespace fs = std::filesystem;
 
 namespace {
-
-fs::path default_mesh_dir() {
-  if (const char* d = std::getenv("BRENIER_MESH_DIR")) return fs::path(d) / "cgal";
-  if (const char* x = std::getenv("XDG_CACHE_HOME")) return fs::path(x) / "brenier/meshes/cgal";
-  const char* home = std::getenv("HOME");
-  return fs::path(home ? home : ".") / ".cache/brenier/meshes/cgal";
-}
 
 json quality(const TetMesh& m, const Tetrahedra& Tpos, const Points3& X) {
   const VolumeMapMetrics q = volume_map_metrics(m.V, Tpos, X);
@@ -69,12 +69,14 @@ json figures(const SolveFigures& f) {
 }
 
 VolumeMapResult run(const TetMesh& m, const BoundaryMap& b, VolumeMethod method,
-                    VolumeSolver solver, double omega = 0.5, bool guard = true) {
+                    VolumeSolver solver, double omega = 0.5, bool guard = true,
+                    bool polish = true) {
   VolumeMapOptions o;
   o.method = method;
   o.solver = solver;
   o.omega = omega;
   o.prevent_new_inversions = guard;
+  if (!polish) o.polish_passes = 0;
   o.pcg.tolerance = 1e-8;
   o.pcg.max_iterations = 200000;
   return volume_map(m, b, o);
@@ -88,6 +90,13 @@ json timing(const VolumeMapResult& r) {
             {"reverted_vertices", r.inversion_guard.reverted_vertices},
             {"rounds", r.inversion_guard.rounds},
             {"seconds", r.inversion_guard.seconds}}},
+          {"polish",
+           {{"worse_tets", r.polish.worse_tets},
+            {"candidate_vertices", r.polish.candidate_vertices},
+            {"moves", r.polish.moves},
+            {"moved_vertices", r.polish.moved_vertices},
+            {"passes", r.polish.passes},
+            {"seconds", r.polish.seconds}}},
           {"harmonic_seconds", r.harmonic_seconds},
           {"rotation_seconds", r.rotation_seconds},
           {"harmonic", figures(r.harmonic)},
@@ -127,11 +136,15 @@ json table_entry(const std::string& name, const TetMesh& m, VolumeCodomain codom
     const auto h = run(m, b, VolumeMethod::Harmonic, VolumeSolver::Cholmod);
     const auto a = run(m, b, VolumeMethod::Acap, VolumeSolver::LaplacianPcg);
     const auto plain = run(m, b, VolumeMethod::Acap, VolumeSolver::LaplacianPcg, 0.5, false);
+    const auto unpolished =
+        run(m, b, VolumeMethod::Acap, VolumeSolver::LaplacianPcg, 0.5, true, false);
     j["harmonic"] = quality(m, Tpos, h.image);
     j["acap"] = quality(m, Tpos, a.image);
     j["acap_unguarded"] = quality(m, Tpos, plain.image);
+    j["acap_unpolished"] = quality(m, Tpos, unpolished.image);
     j["seconds"] = {{"harmonic_cholmod", timing(h)},
                     {"acap_laplacian_pcg", timing(a)},
+                    {"acap_unpolished_laplacian_pcg", timing(unpolished)},
                     {"acap_unguarded_laplacian_pcg", timing(plain)}};
     return j;
   }
@@ -161,6 +174,55 @@ json table_entry(const std::string& name, const TetMesh& m, VolumeCodomain codom
   return j;
 }
 
+// The source tet mesh of a benchmark model: "generated" (the generated ball, ~10k V / 53k T)
+// or a libcgal-demo surface in `dir`, tetrahedralized.
+TetMesh model_mesh(const std::string& name, const fs::path& dir, bool quick) {
+  if (name == "generated") return make_tet_ball({quick ? Index{4} : Index{10}, 1.0});
+  const fs::path p = dir / (name + ".off");
+  if (!fs::exists(p)) throw InputError("mesh not found: " + p.string());
+  return tetrahedralize(read_surface_mesh(p)).mesh;
+}
+
+// Guarded ACAP (CHOLMOD) for ω = 0.1 … 0.9 beside the harmonic map, and the ω that gives the
+// lowest value of each figure.
+json omega_sweep(const std::string& name, const TetMesh& m, VolumeCodomain codomain) {
+  // The boundary maps of the table: the cube's from the sphere map chosen automatically, the
+  // ball's conformal (radial would make the generated ball's map the identity).
+  BoundaryMapOptions bo;
+  bo.sphere = codomain == VolumeCodomain::Cube ? SphereMethod::Auto : SphereMethod::Conformal;
+  const BoundaryMap b = map_boundary(m, codomain, bo);
+  const Tetrahedra Tpos = positively_oriented(m.V, m.T);
+  const auto h = run(m, b, VolumeMethod::Harmonic, VolumeSolver::Cholmod);
+  json runs = json::array();
+  for (int k = 1; k <= 9; ++k) {
+    const double w = 0.1 * k;
+    std::cerr << "  omega " << w << '\n';
+    const auto a = run(m, b, VolumeMethod::Acap, VolumeSolver::Cholmod, w);
+    json q = quality(m, Tpos, a.image);
+    q["omega"] = w;
+    q["seconds"] = a.seconds;
+    q["guard_new_inverted_tets"] = a.inversion_guard.new_inverted_tets;
+    runs.push_back(q);
+  }
+  json best;
+  for (const char* f : {"e_angle", "e_volume", "e_angle_trimmed", "e_volume_trimmed",
+                        "e_angle_thresholded", "e_volume_thresholded"}) {
+    std::size_t arg = 0;
+    for (std::size_t i = 1; i < runs.size(); ++i)
+      if (runs[i][f].get<double>() < runs[arg][f].get<double>()) arg = i;
+    best[f] = runs[arg]["omega"];
+  }
+  return {{"model", name},
+          {"codomain", std::string(to_string(codomain))},
+          {"vertices", m.num_vertices()},
+          {"tets", m.num_tets()},
+          {"solver", "cholmod"},
+          {"boundary_map", b.method},
+          {"harmonic", quality(m, Tpos, h.image)},
+          {"runs", runs},
+          {"best_omega", best}};
+}
+
 std::vector<std::string> parse_names(const std::string& s) {
   std::vector<std::string> out;
   std::stringstream ss(s);
@@ -180,9 +242,11 @@ std::vector<int> parse_list(const std::string& s) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  fs::path dir = default_mesh_dir();
-  bool quick = false, table = true, omega = true, only_sphere = false, fast = false,
-       generated = true;
+  fs::path dir = bench::mesh_dir();
+  bool quick = false, table = true, only_sphere = false, fast = false, generated = true,
+       with_cg = true;
+  std::string sweep_model;
+  VolumeCodomain sweep_codomain = VolumeCodomain::Ball;
   std::vector<std::string> only;
   std::vector<int> scaling = {8, 12, 16, 20, 24, 28};
   for (int i = 1; i < argc; ++i) {
@@ -190,7 +254,16 @@ int main(int argc, char** argv) {
     if (a == "--models" && i + 1 < argc) dir = argv[++i];
     else if (a == "--quick") quick = true;
     else if (a == "--no-table") table = false;
-    else if (a == "--no-omega") omega = false;
+    else if (a == "--no-cg") with_cg = false;
+    else if (a == "--omega-sweep" && i + 1 < argc) sweep_model = argv[++i];
+    else if (a == "--codomain" && i + 1 < argc) {
+      const std::string c = argv[++i];
+      if (c != "ball" && c != "cube") {
+        std::cerr << "--codomain: ball or cube, not " << c << '\n';
+        return 1;
+      }
+      sweep_codomain = parse_volume_codomain(c);
+    }
     else if (a == "--only-sphere") only_sphere = true;
     else if (a == "--fast") fast = true;
     else if (a == "--no-generated") generated = false;
@@ -205,6 +278,19 @@ int main(int argc, char** argv) {
   json out;
   out["benchmark"] = "volume";
   out["solver_tolerance"] = 1e-8;
+  if (!sweep_model.empty()) {
+    try {
+      std::cerr << "omega sweep on " << sweep_model << '\n';
+      out["omega_sweep"] =
+          omega_sweep(sweep_model, model_mesh(sweep_model, dir, quick), sweep_codomain);
+    } catch (const std::exception& e) {
+      out["error"] = e.what();
+      std::cout << out.dump(2) << '\n';
+      return 3;
+    }
+    std::cout << out.dump(2) << '\n';
+    return 0;
+  }
   out["threshold_note"] =
       "*_trimmed (the paper's convention): means after dropping the largest values up to 0.3% "
       "of the volume (trim_value: the smallest value dropped); *_thresholded: means over the "
@@ -263,19 +349,6 @@ int main(int argc, char** argv) {
                 {"message", tr.repair.message}};
             rows.push_back(r);
           }
-          if (omega && name == (quick ? "hand" : "bunny00")) {
-            std::cerr << "omega sweep on " << name << '\n';
-            const BoundaryMap b = map_boundary(tr.mesh, VolumeCodomain::Ball);
-            const Tetrahedra Tpos = positively_oriented(tr.mesh.V, tr.mesh.T);
-            json sweep = json::array();
-            for (double w = 0.1; w < 0.95; w += 0.1) {
-              const auto a = run(tr.mesh, b, VolumeMethod::Acap, VolumeSolver::Cholmod, w);
-              json q = quality(tr.mesh, Tpos, a.image);
-              q["omega"] = w;
-              sweep.push_back(q);
-            }
-            out["omega_sweep"] = {{"model", name}, {"codomain", "ball"}, {"runs", sweep}};
-          }
         }
       } else {
         out["tetgen"] = "not installed: tetrahedralized models skipped";
@@ -289,16 +362,23 @@ int main(int argc, char** argv) {
                 << " T)\n";
       const BoundaryMap b = map_boundary(ball, VolumeCodomain::Cube);
       json row = {{"half_cells", m}, {"vertices", ball.num_vertices()}, {"tets", ball.num_tets()}};
+      // Process CPU seconds beside the wall-clock ones (the machine may be shared).
+      const double c0 = bench::cpu_now();
       const auto h = run(ball, b, VolumeMethod::Harmonic, VolumeSolver::Cholmod);
+      const double c1 = bench::cpu_now();
       const auto apc = run(ball, b, VolumeMethod::Acap, VolumeSolver::LaplacianPcg);
+      const double c2 = bench::cpu_now();
       row["harmonic_cholmod"] = timing(h);
+      row["harmonic_cholmod"]["cpu_seconds"] = c1 - c0;
       row["acap_laplacian_pcg"] = timing(apc);
+      row["acap_laplacian_pcg"]["cpu_seconds"] = c2 - c1;
+      row["acap_laplacian_pcg_over_harmonic_cholmod_cpu"] = (c2 - c1) / (c1 - c0);
       if (ball.num_tets() <= 250000) {
         const auto a = run(ball, b, VolumeMethod::Acap, VolumeSolver::Cholmod);
         row["acap_cholmod"] = timing(a);
         row["acap_over_harmonic_cholmod"] = a.seconds / h.seconds;
       }
-      if (ball.num_tets() <= 2500000) {
+      if (with_cg && ball.num_tets() <= 2500000) {
         const auto hcg = run(ball, b, VolumeMethod::Harmonic, VolumeSolver::JacobiCg);
         const auto acg = run(ball, b, VolumeMethod::Acap, VolumeSolver::JacobiCg);
         row["harmonic_jacobi_cg"] = timing(hcg);
@@ -306,6 +386,8 @@ int main(int argc, char** argv) {
         row["acap_over_harmonic_jacobi_cg"] = acg.seconds / hcg.seconds;
       }
       row["acap_laplacian_pcg_over_harmonic_cholmod"] = apc.seconds / h.seconds;
+      // The process peak so far: sizes ascend, so this is the peak of the largest run yet.
+      row["peak_rss_mb"] = bench::peak_rss_mb();
       sc.push_back(row);
     }
     out["scaling"] = sc;

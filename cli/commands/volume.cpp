@@ -1,6 +1,7 @@
 // `brenier volume IN -o OUT.mesh --method harmonic|acap|es|volume-preserving
 //  --codomain ball|cube|polycube FILE [--omega w] [--solver ...] [--report R.json]
-//  [--cut CUT.png] [--histogram HIST.png] [--importance FILE] [--morph N]`:
+//  [--cut CUT.png] [--histogram HIST.png] [--importance FILE] [--morph N] [--no-repair]
+//  [--trim-fraction F]`:
 // volumetric harmonic / ACAP / E_s map of a tet mesh (or of a closed surface, tetrahedralized
 // first with the tetgen program) onto the ball, the cube or a given polycube boundary, or the
 // volume-preserving (with --importance, measure-controlled) map onto the ball (harmonic map +
@@ -48,6 +49,8 @@ struct VolumeArgs {
   bool keep_boundary_centroids = false;
   std::string cube_method = "patches";
   bool no_inversion_guard = false;
+  bool no_repair = false;
+  double trim_fraction = 0.003;
 };
 
 constexpr const char* kVolumePreserving = "volume-preserving";
@@ -194,6 +197,13 @@ CommandAction make_volume(CLI::App& app, const GlobalOptions& global) {
                   "PNG: histograms of per-tet E_angle, harmonic and the result");
   cmd->add_option("--threshold", a->threshold,
                   "Thresholded energies drop tets above this value (default 10)");
+  cmd->add_option("--trim-fraction", a->trim_fraction,
+                  "Trimmed energies drop the largest per-tet values up to this fraction of the "
+                  "volume (default 0.003, the paper's 0.3 %; 0 keeps every tet)")
+      ->check(CLI::Range(0.0, 0.5));
+  cmd->add_flag("--no-repair", a->no_repair,
+                "When IN is a surface: do not repair self-intersections before tetgen (a "
+                "self-intersecting surface is then an error)");
   cmd->add_option("--tet-output", a->tet_output,
                   "When IN is a surface: also write the tetrahedralized source mesh");
   cmd->add_option("--tetgen-switches", a->switches, "TetGen switches (default pq1.414Y)");
@@ -244,11 +254,19 @@ CommandAction make_volume(CLI::App& app, const GlobalOptions& global) {
     if (auto* s = std::get_if<SurfaceMesh>(&any)) {
       TetrahedralizeOptions to;
       to.switches = a->switches;
+      to.repair_self_intersections = !a->no_repair;
       progress(global, a->input + ": closed surface, " + std::to_string(s->num_vertices()) +
                            " vertices; tetrahedralizing with tetgen -" + a->switches);
       TetrahedralizeResult tr = tetrahedralize(*s, to);
       tet_json = {{"command", tr.command}, {"surface_vertices", tr.surface_vertices},
                   {"steiner_vertices", tr.steiner_vertices}, {"reordered", tr.reordered},
+                  {"self_intersection_repair",
+                   {{"enabled", to.repair_self_intersections},
+                    {"initial_pairs", tr.repair.initial_pairs},
+                    {"final_pairs", tr.repair.final_pairs},
+                    {"moved_vertices", tr.repair.moved_vertices},
+                    {"max_displacement_relative", tr.repair.max_displacement_relative},
+                    {"message", tr.repair.message}}},
                   {"seconds", tr.seconds}};
       mesh = std::move(tr.mesh);
       if (!a->tet_output.empty()) write_tet_mesh(a->tet_output, mesh);
@@ -315,6 +333,7 @@ CommandAction make_volume(CLI::App& app, const GlobalOptions& global) {
     const Tetrahedra Tpos = positively_oriented(mesh.V, mesh.T);
     VolumeMetricsOptions mo;
     mo.e_angle_threshold = mo.e_volume_threshold = a->threshold;
+    mo.trim_volume_fraction = a->trim_fraction;
     mo.per_tet = true;
     const VolumeMapMetrics q = volume_map_metrics(mesh.V, Tpos, r.image, mo);
     const VolumeMapMetrics qh = volume_map_metrics(mesh.V, Tpos, r.harmonic_image, mo);

@@ -2,8 +2,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "brenier/volume/volumetric_map.h"
 
-#include <Eigen/SVD>
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -556,6 +557,204 @@ Points3 blend_out_new_inversions(const Points3& V, const Tetrahedra& T, const Po
   return X;
 }
 
+namespace {
+
+// e_angle and e_volume of one tet as volume_map_metrics measures them (image scaled by s),
+// and whether the image keeps the source orientation (det J > 0). σ1, σ2 from the
+// eigenvalues of JᵀJ, σ3 = |det J| / (σ1σ2) (accurate for nearly flat tets); +∞ for a
+// degenerate image.
+struct TetDistortion {
+  double angle = 0, volume = 0;
+  double det = 0;  ///< |det J| of the scaled image
+  bool positive = true;
+};
+
+TetDistortion tet_distortion(const Points3& X, const Tetrahedra& T, Index t,
+                             const Eigen::Matrix<double, 4, 3>& G, double s) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const Eigen::Matrix3d J = s * jacobian(X, T, t, G);
+  const double det = J.determinant();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+  es.computeDirect(J.transpose() * J, Eigen::EigenvaluesOnly);
+  const double s1 = std::sqrt(std::max(0.0, es.eigenvalues()(2)));
+  const double s2 = std::sqrt(std::max(0.0, es.eigenvalues()(1)));
+  const double ad = std::abs(det);
+  const double s3 = s1 * s2 > 0 ? std::min(s2, ad / (s1 * s2)) : 0.0;
+  if (!(s3 > 0) || !std::isfinite(s1)) return {kInf, kInf, ad, det > 0};
+  return {s3 / s1 + s1 / s3, ad + 1 / ad, ad, det > 0};
+}
+
+// The metrics' volume normalization: (Σ V_t / Σ |v_t|)^{1/3}.
+double volume_scale(const Points3& V, const Tetrahedra& T, const Points3& X) {
+  double sv = 0, sx = 0;
+  for (Index t = 0; t < T.rows(); ++t) {
+    sv += std::abs(signed_det(V, T, t));
+    sx += std::abs(signed_det(X, T, t));
+  }
+  return sx > 0 ? std::cbrt(sv / sx) : 1.0;
+}
+
+}  // namespace
+
+Points3 polish_against_reference(const Points3& V, const Tetrahedra& T, const Points3& reference,
+                                 const Points3& target, const std::vector<Index>& fixed_vertices,
+                                 DistortionPolishFigures* figures, int passes, double level,
+                                 const std::vector<Index>& seed_vertices, double degenerate_ratio) {
+  const auto t0 = Clock::now();
+  const Index n = static_cast<Index>(V.rows()), k = static_cast<Index>(T.rows());
+  if (reference.rows() != n || target.rows() != n)
+    throw InputError("polish_against_reference: sizes differ");
+  DistortionPolishFigures fig;
+  Points3 X = target;
+  std::vector<char> fixed(n, 0);
+  for (Index v : fixed_vertices) {
+    if (v < 0 || v >= n) throw InputError("polish_against_reference: vertex out of range");
+    fixed[v] = 1;
+  }
+  std::vector<char> seed(n, 0);
+  for (Index v : seed_vertices) {
+    if (v < 0 || v >= n) throw InputError("polish_against_reference: vertex out of range");
+    seed[v] = 1;
+  }
+  // Vertex → tets (CSR).
+  std::vector<Index> vt_start(n + 1, 0), vt(4 * static_cast<std::size_t>(k));
+  for (Index t = 0; t < k; ++t)
+    for (int a = 0; a < 4; ++a) ++vt_start[T(t, a) + 1];
+  for (Index v = 0; v < n; ++v) vt_start[v + 1] += vt_start[v];
+  {
+    std::vector<Index> fill(vt_start.begin(), vt_start.end() - 1);
+    for (Index t = 0; t < k; ++t)
+      for (int a = 0; a < 4; ++a) vt[fill[T(t, a)]++] = t;
+  }
+  const double sx = volume_scale(V, T, X), sr = volume_scale(V, T, reference);
+  // The metrics leave out image tets with |v_t| ≤ degenerate_ratio · mean |v|; so does the
+  // polish, and it never adds one (un-degenerating a tet adds its value to the sums).
+  double mean_abs = 0;
+  for (Index t = 0; t < k; ++t) mean_abs += std::abs(signed_det(X, T, t)) / 6;
+  const double min_volume = k > 0 ? degenerate_ratio * mean_abs / static_cast<double>(k) : 0;
+  const double sx3 = sx * sx * sx;
+  // Start: the free vertices of every tet the target measures worse than the reference, with
+  // a value above `level` or a seed vertex.
+  std::vector<char> mark(n, 0);
+  std::vector<Index> todo;
+  Eigen::Matrix<double, 4, 3> G;
+  double vol;
+  for (Index t = 0; t < k; ++t) {
+    if (!tet_gradients(V, T, t, G, vol)) continue;
+    const TetDistortion dx = tet_distortion(X, T, t, G, sx);
+    const TetDistortion dr = tet_distortion(reference, T, t, G, sr);
+    if (!(dx.angle > dr.angle || dx.volume > dr.volume)) continue;
+    if (!(dx.angle > level || dx.volume > level) &&
+        !(seed[T(t, 0)] || seed[T(t, 1)] || seed[T(t, 2)] || seed[T(t, 3)]))
+      continue;
+    ++fig.worse_tets;
+    for (int a = 0; a < 4; ++a) {
+      const Index v = T(t, a);
+      if (!fixed[v] && !mark[v]) {
+        mark[v] = 1;
+        todo.push_back(v);
+      }
+    }
+  }
+  fig.candidate_vertices = static_cast<Index>(todo.size());
+  std::vector<char> moved_ever(n, 0);
+  std::vector<Eigen::Matrix<double, 4, 3>> Gs;
+  std::vector<double> vols;
+  std::vector<Index> tets;
+  for (int pass = 0; pass < passes && !todo.empty(); ++pass) {
+    ++fig.passes;
+    std::sort(todo.begin(), todo.end());
+    for (Index v : todo) mark[v] = 0;
+    std::vector<Index> next;
+    for (Index v : todo) {
+      tets.clear();
+      Gs.clear();
+      vols.clear();
+      for (Index q = vt_start[v]; q < vt_start[v + 1]; ++q)
+        if (tet_gradients(V, T, vt[q], G, vol)) {
+          tets.push_back(vt[q]);
+          Gs.push_back(G);
+          vols.push_back(vol);
+        }
+      if (tets.empty()) continue;
+      struct Local {
+        double angle = 0, volume = 0;
+        double inverted_volume = 0;  // Σ |v_t| over the inverted tets (up to s³)
+        Index inverted = 0, degenerate = 0;
+      };
+      auto eval = [&](const Eigen::RowVector3d& y) {
+        X.row(v) = y;
+        Local l;
+        for (std::size_t q = 0; q < tets.size(); ++q) {
+          const TetDistortion d = tet_distortion(X, T, tets[q], Gs[q], sx);
+          if (!(vols[q] * d.det / sx3 > min_volume)) {
+            ++l.degenerate;
+            continue;
+          }
+          l.angle += vols[q] * d.angle;
+          l.volume += vols[q] * d.volume;
+          if (!d.positive) {
+            ++l.inverted;
+            l.inverted_volume += vols[q] * d.det;
+          }
+        }
+        return l;
+      };
+      const Eigen::RowVector3d x0 = X.row(v), h = reference.row(v);
+      Eigen::RowVector3d c = Eigen::RowVector3d::Zero();
+      Index cnt = 0;
+      for (Index t : tets)
+        for (int a = 0; a < 4; ++a)
+          if (T(t, a) != v) {
+            c += X.row(T(t, a));
+            ++cnt;
+          }
+      c /= static_cast<double>(cnt);
+      const Local cur = eval(x0);
+      Local best = cur;
+      Eigen::RowVector3d best_x = x0;
+      const std::array<Eigen::RowVector3d, 8> trial = {
+          h,  h + 0.25 * (x0 - h), h + 0.5 * (x0 - h), h + 0.75 * (x0 - h),
+          c, x0 + 0.5 * (c - x0), x0 + 0.25 * (c - x0), x0 + 0.1 * (c - x0)};
+      for (const Eigen::RowVector3d& y : trial) {
+        if (y == x0) continue;
+        const Local l = eval(y);
+        // Pareto: neither local sum grows, no tet around v is newly inverted, and inverted
+        // tets do not grow (measured by |det|, a more inverted tet would look better, and
+        // it would raise the total image volume Σ|v_t|, so lower the metrics' scale).
+        if (l.inverted > cur.inverted || l.degenerate > cur.degenerate ||
+            !(l.inverted_volume <= cur.inverted_volume) ||
+            !(l.angle <= cur.angle) || !(l.volume <= cur.volume))
+          continue;
+        if (l.angle + l.volume < best.angle + best.volume) {
+          best = l;
+          best_x = y;
+        }
+      }
+      X.row(v) = best_x;
+      if (best_x == x0 || !(best.angle + best.volume < (1 - 1e-12) * (cur.angle + cur.volume))) {
+        X.row(v) = x0;
+        continue;
+      }
+      ++fig.moves;
+      moved_ever[v] = 1;
+      for (Index t : tets)  // v and its neighbours are looked at again
+        for (int a = 0; a < 4; ++a) {
+          const Index w = T(t, a);
+          if (!fixed[w] && !mark[w]) {
+            mark[w] = 1;
+            next.push_back(w);
+          }
+        }
+    }
+    todo.swap(next);
+  }
+  for (Index v = 0; v < n; ++v) fig.moved_vertices += moved_ever[v];
+  fig.seconds = since(t0);
+  if (figures) *figures = fig;
+  return X;
+}
+
 Tetrahedra positively_oriented(const Points3& V, const Tetrahedra& T, Index* flipped) {
   Tetrahedra out = T;
   Index f = 0;
@@ -629,6 +828,7 @@ VolumeMapResult volume_map(const TetMesh& mesh, const BoundaryMap& boundary,
       r.acap.relative_residual = fig.relative_residual;
       r.plain_energy = acap_energy(mesh.V, mesh.T, R, o.omega, r.image);
       if (o.prevent_new_inversions) {
+        const Points3 plain = r.image;
         InversionGuardFigures g;
         r.image = blend_out_new_inversions(mesh.V, mesh.T, r.harmonic_image, r.image, &g,
                                            o.untangle_passes);
@@ -640,6 +840,21 @@ VolumeMapResult volume_map(const TetMesh& mesh, const BoundaryMap& boundary,
         r.inversion_guard.untangled_vertices += g.untangled_vertices;
         r.inversion_guard.after_untangling += g.after_untangling;
         r.inversion_guard.seconds += g.seconds;
+        if (o.polish_passes > 0) {
+          DistortionPolishFigures pf;
+          std::vector<Index> guard_moved;
+          for (Index v = 0; v < n; ++v)
+            if (r.image.row(v) != plain.row(v)) guard_moved.push_back(v);
+          r.image = polish_against_reference(mesh.V, mesh.T, r.harmonic_image, r.image,
+                                             boundary.vertices, &pf, o.polish_passes,
+                                             o.polish_level, guard_moved);
+          r.polish.worse_tets += pf.worse_tets;
+          r.polish.candidate_vertices += pf.candidate_vertices;
+          r.polish.moves += pf.moves;
+          r.polish.moved_vertices += pf.moved_vertices;
+          r.polish.passes += pf.passes;
+          r.polish.seconds += pf.seconds;
+        }
       }
       r.energy = acap_energy(mesh.V, mesh.T, R, o.omega, r.image);
     }

@@ -254,6 +254,7 @@ TEST(AcapMap, MatchesDenseSolveOfTheFullOperator) {
   const BoundaryMap b = map_boundary(m, VolumeCodomain::Cube);
   VolumeMapOptions o;
   o.omega = 0.4;
+  o.polish_passes = 0;  // the linear solve itself
   const VolumeMapResult r = volume_map(m, b, o);
   const auto R = jacobian_rotations(m.V, m.T, r.harmonic_image);
   const Eigen::MatrixXd K = Eigen::MatrixXd(acap_operator(m.V, m.T, R, o.omega));
@@ -448,6 +449,49 @@ TEST(InversionGuard, BlendsOnlyAroundNewFolds) {
   EXPECT_GT(kept, 0);
 }
 
+// ---- Distortion polish
+
+TEST(DistortionPolish, ParetoDescentOnlyWhereWorseThanTheReference) {
+  const TetMesh m = make_tet_cube({4, 1.0, 0.0, 1});
+  const std::vector<Index> fixed = tet_boundary_vertices(m);
+  std::vector<char> is_fixed(m.num_vertices(), 0);
+  for (Index v : fixed) is_fixed[v] = 1;
+  const Points3 ref = m.V;  // the identity: e_angle = e_volume = 2 on every tet
+  DistortionPolishFigures f;
+  EXPECT_EQ(polish_against_reference(m.V, m.T, ref, ref, fixed, &f), ref);
+  EXPECT_EQ(f.worse_tets, 0);
+  EXPECT_EQ(f.moves, 0);
+  // Seeded interior noise, small enough to invert nothing: the boundary (and so the total
+  // image volume and the metrics' scale) is unchanged.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-0.04, 0.04);
+  Points3 target = ref;
+  for (Index v = 0; v < m.num_vertices(); ++v)
+    if (!is_fixed[v]) target.row(v) += Eigen::RowVector3d(u(rng), u(rng), u(rng));
+  const VolumeMapMetrics q0 = volume_map_metrics(m.V, m.T, target);
+  ASSERT_EQ(q0.inverted_tets, 0);
+  // At the default level (10) with no seed, such mild distortion is left alone.
+  EXPECT_EQ(polish_against_reference(m.V, m.T, ref, target, fixed, &f), target);
+  EXPECT_EQ(f.worse_tets, 0);
+  // Level 0: every tet worse than the reference is polished.
+  const Points3 X = polish_against_reference(m.V, m.T, ref, target, fixed, &f, 20, 0.0);
+  const VolumeMapMetrics q1 = volume_map_metrics(m.V, m.T, X);
+  EXPECT_GT(f.worse_tets, 0);
+  EXPECT_GT(f.moves, 0);
+  EXPECT_GE(f.passes, 1);
+  EXPECT_EQ(q1.inverted_tets, 0);
+  // Both raw means decrease (recomputed by the metrics), toward the reference's 2.
+  EXPECT_LT(q1.e_angle, q0.e_angle);
+  EXPECT_LT(q1.e_volume, q0.e_volume);
+  EXPECT_GE(q1.e_angle, 2 - 1e-12);
+  Index moved = 0;
+  for (Index v = 0; v < m.num_vertices(); ++v) {
+    if (is_fixed[v]) EXPECT_EQ(X.row(v), target.row(v)) << v;
+    moved += X.row(v) != target.row(v);
+  }
+  EXPECT_EQ(moved, f.moved_vertices);
+}
+
 // ---- Cube boundary by patches
 
 void expect_cube_patches(const TetMesh& m) {
@@ -498,8 +542,13 @@ TEST(BoundaryMap, CubePatchesFlattenNoTriangle) {
 
 // ---- Self-intersections
 
-SurfaceMesh folded_sphere(Index* moved = nullptr) {
-  SurfaceMesh s = make_icosphere({3, 1.0});
+}  // namespace
+
+namespace test {
+// An icosphere (`subdivisions`) with one vertex pushed `push` mean edge lengths sideways
+// across its one-ring, so that its fan folds over its neighbours' (also used by the CLI tests).
+SurfaceMesh folded_sphere(Index* moved, double push, Index subdivisions) {
+  SurfaceMesh s = make_icosphere({subdivisions, 1.0});
   // Push one vertex sideways across its one-ring: its fan folds over its neighbours'.
   const Index v = 17;
   Eigen::RowVector3d far = Eigen::RowVector3d::Zero();
@@ -514,15 +563,19 @@ SurfaceMesh folded_sphere(Index* moved = nullptr) {
       }
   len /= static_cast<double>(deg);
   const Eigen::RowVector3d dir = (far - s.V.row(v)).normalized();
-  s.V.row(v) += 1.8 * len * dir;
+  s.V.row(v) += push * len * dir;
   if (moved) *moved = v;
   return s;
 }
+}  // namespace test
+
+namespace {
+using test::folded_sphere;
 
 TEST(SelfIntersections, FoundRepairedAndMeshed) {
   EXPECT_EQ(find_self_intersections(make_icosphere({3, 1.0})).intersecting_pairs, 0);
   Index v = -1;
-  const SurfaceMesh s = folded_sphere(&v);
+  const SurfaceMesh s = folded_sphere(&v, 1.8, 3);
   const SelfIntersectionReport found = find_self_intersections(s);
   ASSERT_GT(found.intersecting_pairs, 0);
   EXPECT_EQ(static_cast<Index>(found.pairs.size()), found.intersecting_pairs);

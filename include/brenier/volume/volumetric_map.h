@@ -62,6 +62,25 @@
 //    positions where the harmonic map is nearly flat (reverting there would bring back its
 //    huge distortion); the blend then only handles what is left (λ multiplies the untangled
 //    displacement). Disabled, the plain linear ACAP solution is returned.
+//  * Distortion polish (`polish_passes` > 0, default, with the guard). The blend mixes ACAP
+//    and harmonic positions, and tets between vertices at different λ can end up far more
+//    distorted than in either map; such outliers dominate the raw means. So, last, every free
+//    vertex of a tet that measures worse than in the harmonic map (e_angle or e_volume as the
+//    metrics define them, metrics/volume_distortion.h, with the image's volume scale) and
+//    either has a value above polish_level (outliers) or touches a vertex the guard moved,
+//    tries
+//    its harmonic position, the points ¼, ½, ¾ of the way from there to its own, and its
+//    neighbours' centroid and points ½, ¼, 1/10 of the way to it; it takes the one with the
+//    smallest Σ V_t (e_angle_t + e_volume_t) over its tets, but only if neither Σ V_t e_angle_t
+//    nor Σ V_t e_volume_t grows, no tet around it becomes inverted and no inverted tet grows
+//    (Pareto descent: with the image's volume scale held, the raw means of both energies can
+//    only decrease; the total image volume Σ|v_t| cannot grow, so neither can the 1/det part
+//    of e_volume through the metrics' normalization). It measures what the metrics measure:
+//    image tets they leave out as degenerate (|v_t| ≤ 10⁻¹² · mean |v|) are left out of the
+//    sums and no move may add one; a move that brings one back pays its (huge) value. Moved
+//    vertices and their neighbours are looked at again, for up to polish_passes passes. Where
+//    the guard did nothing and no tet is above polish_level (or none is worse than harmonic),
+//    nothing moves: the plain ACAP solution stands.
 //
 // Scaled-rotated-Jacobian map (E_s, the alternative the paper compares): minimizes
 // E_s(f) = Σ_t V_t ‖J_t(f) − s_t R_t‖²_F over f and per-tet similarities s_t R_t, by local-global
@@ -115,6 +134,8 @@ struct VolumeMapOptions {
   int acap_iterations = 1;     ///< rotation updates (1 = the paper)
   bool prevent_new_inversions = true;  ///< ACAP: untangle, then blend toward harmonic
   int untangle_passes = 50;             ///< of the local untangling (0: blend only)
+  int polish_passes = 20;  ///< ACAP with the guard: distortion polish passes (0: none)
+  double polish_level = 10;  ///< polish tets above this e_angle or e_volume (and guard moves)
   PcgOptions pcg{1e-10, 20000};
   int es_iterations = 100;     ///< E_s local-global iterations (max)
   double es_tolerance = 1e-6;  ///< relative decrease of E_s that stops the iterations
@@ -142,6 +163,16 @@ struct InversionGuardFigures {
   double seconds = 0;
 };
 
+/// What the distortion polish did.
+struct DistortionPolishFigures {
+  Index worse_tets = 0;          ///< tets measuring worse than the reference at the start
+  Index candidate_vertices = 0;  ///< their free vertices
+  Index moves = 0;               ///< accepted vertex moves
+  Index moved_vertices = 0;      ///< distinct vertices moved
+  int passes = 0;
+  double seconds = 0;
+};
+
 struct VolumeMapResult {
   VolumeMethod method = VolumeMethod::Harmonic;
   VolumeSolver solver = VolumeSolver::Cholmod;
@@ -156,6 +187,7 @@ struct VolumeMapResult {
   double initial_energy = 0;    ///< the same energy of the harmonic map
   int es_iterations = 0;
   InversionGuardFigures inversion_guard;  ///< ACAP (summed over acap_iterations)
+  DistortionPolishFigures polish;         ///< ACAP (summed over acap_iterations)
   double plain_energy = 0;  ///< ACAP energy of the plain solve, before the guard
 };
 
@@ -188,6 +220,20 @@ VolumeMapResult volume_map(const TetMesh& mesh, const BoundaryMap& boundary,
 Points3 blend_out_new_inversions(const Points3& V, const Tetrahedra& T, const Points3& reference,
                                  const Points3& target, InversionGuardFigures* figures = nullptr,
                                  int untangle_passes = 50);
+
+/// The distortion polish (see above): moves the free vertices (all but fixed_vertices) of the
+/// tets where `target` measures worse than `reference` and that have a value above `level` or
+/// a vertex in seed_vertices, each only where neither local energy sum grows, no tet around
+/// it becomes inverted and no inverted tet grows; returns the polished positions. Like the
+/// metrics (VolumeMetricsOptions::degenerate_ratio), tets with image volume ≤
+/// degenerate_ratio · mean |v| are left out of the sums, and no move adds one.
+/// Orientation is judged against the source mesh V (tets of either orientation).
+Points3 polish_against_reference(const Points3& V, const Tetrahedra& T, const Points3& reference,
+                                 const Points3& target, const std::vector<Index>& fixed_vertices,
+                                 DistortionPolishFigures* figures = nullptr, int passes = 20,
+                                 double level = 10,
+                                 const std::vector<Index>& seed_vertices = {},
+                                 double degenerate_ratio = 1e-12);
 
 /// T with each negatively oriented tet's last two vertices swapped (for the metrics, which
 /// assume positive source orientation); `flipped` counts them.
