@@ -195,6 +195,9 @@ int main(int argc, char** argv) {
     run["ratio_solve_to_one_evaluation_cpu"] = c_solve / c_cells;
     run["cholmod_factorizations"] = R.factorizations;
     run["preconditioned_cg_iterations"] = R.cg_iterations;
+    nlohmann::json hist = nlohmann::json::array();
+    for (const auto& h : R.history) hist.push_back({h.max_relative_error, h.step, h.halvings});
+    run["history_max_relative_error_step_halvings"] = hist;
     run["peak_rss_mb"] = peak_rss_mb();
     std::cerr << "bench_ot: sphere n = " << n << ": " << R.iterations << " iterations, " << t_solve
               << " s, ratio " << t_solve / t_diag << "\n";

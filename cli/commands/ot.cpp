@@ -32,6 +32,7 @@ struct OtArgs {
   std::string svg;
   std::string report;
   std::string density;
+  std::string weights_low;
   bool merge = false;
 };
 
@@ -39,6 +40,17 @@ std::string num(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.17g", v);
   return buf;
+}
+
+/// Per-triangle densities from --density (one value per face), or none (density 1).
+VectorXd read_face_density(const OtArgs& a, Index faces) {
+  if (a.density.empty()) return VectorXd();
+  VectorXd rho = read_values(a.density);
+  register_input_file(a.density);
+  if (rho.size() != faces)
+    throw InputError(a.density + ": " + std::to_string(rho.size()) + " values for " +
+                     std::to_string(faces) + " triangles of " + a.domain[1]);
+  return rho;
 }
 
 PlanarDomain make_domain(const OtArgs& a) {
@@ -77,14 +89,7 @@ PlanarDomain make_domain(const OtArgs& a) {
       throw InputError(a.domain[1] + ": the domain mesh must be planar (z constant), z spans " +
                        num(zspan));
     Points2 V = m.V.leftCols(2);
-    VectorXd rho;
-    if (!a.density.empty()) {
-      rho = read_values(a.density);
-      register_input_file(a.density);
-      if (rho.size() != m.F.rows())
-        throw InputError(a.density + ": " + std::to_string(rho.size()) + " values for " +
-                         std::to_string(m.F.rows()) + " triangles of " + a.domain[1]);
-    }
+    const VectorXd rho = read_face_density(a, m.F.rows());
     try {
       return PlanarDomain::triangulated(V, m.F, rho);
     } catch (const InputError& e) {
@@ -92,7 +97,7 @@ PlanarDomain make_domain(const OtArgs& a) {
     }
   }
   throw InputError("unknown --domain '" + kind +
-                   "' (disk, square, polygon FILE, mesh FILE, sphere)");
+                   "' (disk, square, polygon FILE, mesh FILE, sphere, sphere-mesh FILE)");
 }
 
 /// The JSON report of a planar or spherical solve (both results carry the same figures).
@@ -130,22 +135,46 @@ nlohmann::json report_json(const OtArgs& a, double domain_measure, const Result&
   return j;
 }
 
-/// --domain sphere: IN has x,y,z,mass (targets on the unit sphere); OUT has
-/// x,y,z,mass,weight,area,cx,cy,cz with (cx, cy, cz) = ∫x dA / area (inside the ball).
+/// --domain sphere (uniform measure) or sphere-mesh FILE (a triangle mesh with its vertices on
+/// the unit sphere, spherical triangles, density per face from --density): IN has x,y,z,mass
+/// (targets on the unit sphere); OUT has x,y,z,mass,weight,area,cx,cy,cz with area = μ(cell)
+/// and (cx, cy, cz) = ∫x dμ / μ(cell) (inside the ball).
 int run_sphere(const OtArgs& a, const GlobalOptions& global) {
-  if (a.domain.size() != 1) throw InputError("--domain sphere takes no file");
-  if (!a.svg.empty()) throw InputError("--svg draws planar domains only (not --domain sphere)");
+  const bool mesh = a.domain[0] == "sphere-mesh";
+  if (!mesh && a.domain.size() != 1) throw InputError("--domain sphere takes no file");
+  if (mesh && a.domain.size() != 2)
+    throw InputError("--domain sphere-mesh needs a file: --domain sphere-mesh FILE");
+  if (!mesh && !a.density.empty())
+    throw InputError("--density applies to --domain mesh FILE or sphere-mesh FILE");
+  if (!a.svg.empty())
+    throw InputError("--svg draws planar domains only (not --domain " + a.domain[0] + ")");
+  if (!a.weights_low.empty())
+    throw InputError("--weights-low applies to planar domains (the sphere solver keeps plain "
+                     "double weights)");
+  SphericalDomain dom = SphericalDomain::uniform();
+  if (mesh) {
+    const SurfaceMesh m = read_surface_mesh(a.domain[1]);
+    register_input_file(a.domain[1]);
+    const VectorXd rho = read_face_density(a, m.F.rows());
+    try {
+      dom = SphericalDomain::triangulated(m.V, m.F, rho);
+    } catch (const InputError& e) {
+      throw InputError(a.domain[1] + ": " + e.what());
+    }
+  }
   const TargetTable T = read_targets(a.points, 3);
   register_input_file(a.points);
   const Points3 y = T.points;
-  progress(global, "ot: " + std::to_string(y.rows()) + " targets on the unit sphere");
+  progress(global, "ot: " + std::to_string(y.rows()) + " targets on the unit sphere" +
+                       (mesh ? " (source measure of " + a.domain[1] + ", " + num(dom.measure()) + ")"
+                             : std::string()));
   SemiDiscreteOtOptions o;
   o.tolerance = a.tol;
   o.max_iterations = a.max_iterations;
-  const SphericalOtResult R = solve_spherical_ot(y, T.mass, o);
+  const SphericalOtResult R = solve_spherical_ot(dom, y, T.mass, o);
   if (!a.report.empty()) {
     const nlohmann::json j = report_json(
-        a, 4 * M_PI, R, "cell_i = {x on S^2 : |x-y_i|^2 - w_i <= |x-y_j|^2 - w_j}");
+        a, dom.measure(), R, "cell_i = {x on S^2 : |x-y_i|^2 - w_i <= |x-y_j|^2 - w_j}");
     write_file_atomically(a.report, [&](std::ostream& out) { out << j.dump(2) << '\n'; });
   }
   if (!R.status.ok) {
@@ -177,7 +206,8 @@ CommandAction make_ot(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--domain", a->domain,
                   "disk (unit disk) | square ([0,1]^2) | polygon FILE (convex, x,y per line) | "
                   "mesh FILE (planar triangle mesh, see --density) | sphere (unit sphere, "
-                  "uniform measure; --points then has x,y,z,mass)")
+                  "uniform measure; --points then has x,y,z,mass) | sphere-mesh FILE (triangle "
+                  "mesh with vertices on the unit sphere, spherical triangles, see --density)")
       ->expected(1, 2);
   cmd->add_option("-o,--output", a->output,
                   "Output CSV: x,y,mass,weight,area,cx,cy in input order")
@@ -187,9 +217,14 @@ CommandAction make_ot(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--max-iterations", a->max_iterations, "Newton iteration limit")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--density", a->density,
-                  "With --domain mesh: one density value per triangle (text, one per line)");
+                  "With --domain mesh or sphere-mesh: one density value per triangle (text, "
+                  "one per line; default 1)");
   cmd->add_flag("--merge-coincident", a->merge,
                 "Merge targets at the same position (default: refuse them)");
+  cmd->add_option("--weights-low", a->weights_low,
+                  "Planar domains: write the low-order parts of the weights, one per line in "
+                  "input order (the solution is weight + low; it matters only for targets "
+                  "closer than ~1e-6)");
   cmd->add_option("--svg", a->svg, "Write a picture of the power diagram (SVG)");
   cmd->add_option("--report", a->report, "Write a JSON report (accuracy, iterations, history)");
 
@@ -199,7 +234,7 @@ CommandAction make_ot(CLI::App& app, const GlobalOptions& global) {
     if (global.threads > 0)
       threads = std::make_unique<tbb::global_control>(
           tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(global.threads));
-    if (a->domain[0] == "sphere") return run_sphere(*a, global);
+    if (a->domain[0] == "sphere" || a->domain[0] == "sphere-mesh") return run_sphere(*a, global);
     const PlanarDomain dom = make_domain(*a);
     const TargetTable T = read_targets(a->points, 2);
     register_input_file(a->points);
@@ -236,6 +271,11 @@ CommandAction make_ot(CLI::App& app, const GlobalOptions& global) {
             << num(R.weights[i]) << ',' << num(R.cell_mass[i]) << ',' << num(R.centroid(i, 0))
             << ',' << num(R.centroid(i, 1)) << '\n';
     });
+    if (!a->weights_low.empty())
+      write_file_atomically(a->weights_low, [&](std::ostream& out) {
+        for (Index i = 0; i < y.rows(); ++i)
+          out << num(R.weights_low.size() == y.rows() ? R.weights_low[i] : 0.0) << '\n';
+      });
     if (!a->svg.empty())
       write_file_atomically(a->svg, [&](std::ostream& out) {
         write_power_diagram_svg(out, dom, y, R.polygons, &R.centroid);

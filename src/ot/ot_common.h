@@ -1,14 +1,17 @@
 // Pieces shared by the planar, spherical and ball OT solvers: neighbour lists from edges,
-// the reverse slot of a neighbour pair, the coincident-target check and the rejection of a
-// start with empty cells (private to the ot module).
+// the reverse slot of a neighbour pair, the coincident-target check, spherical triangle
+// areas and the rejection of a start with empty cells (private to the ot module).
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <limits>
 #include <numeric>
 #include <string>
@@ -88,6 +91,18 @@ inline bool find_coincident_rows(const Points3& y, Index& a, Index& b) {
       return true;
     }
   return false;
+}
+
+/// Signed area of the spherical triangle (a, b, c) (unit vectors, short great-circle edges),
+/// positive when counter-clockwise seen from outside: Van Oosterom–Strackee, tan(E/2) =
+/// a·(b×c) / (1 + a·b + b·c + c·a) in atan2 form, the triple product taken as
+/// a·((b − a)×(c − a)) so that a small triangle keeps full relative accuracy. E is correct
+/// modulo 4π.
+inline double signed_spherical_triangle_area(const Vector3d& a, const Vector3d& b,
+                                             const Vector3d& c) {
+  const double num = a.dot((b - a).cross(c - a));
+  const double den = 1 + a.dot(b) + b.dot(c) + c.dot(a);
+  return 2 * std::atan2(num, den);
 }
 
 /// When the start cells have empty cells: fills R with the start (weights, cell figures),

@@ -42,6 +42,7 @@ using Eigen::Vector3d;
 constexpr double kTwoPi = 2 * M_PI;
 /// Margin of the auxiliary origin point's weight above max w − 1 (see the header).
 constexpr double kOriginMargin = 0.25;
+constexpr Index kOriginTag = -1, kTriangleTag = -2;
 
 /// Regular triangulation of the weighted targets plus the origin (index n).
 PowerDiagram2 build_sphere_diagram(const Points3& y, const VectorXd& w, double origin_weight) {
@@ -74,7 +75,8 @@ PowerDiagram2 build_sphere_diagram(const Points3& y, const VectorXd& w, double o
 }
 
 /// A constraint circle: the region {x ∈ S² : ⟨x, m⟩ ≥ c}, boundary of angular radius acos c
-/// around m (s = sin of it); tag = neighbour slot (−1: the origin point); h = 1/(2|a|).
+/// around m (s = sin of it); tag = neighbour slot (kOriginTag: the origin point,
+/// kTriangleTag: an edge of a triangle of the source mesh); h = 1/(2|a|).
 struct Circ {
   Vector3d m;
   double c, s;
@@ -139,7 +141,21 @@ struct Scratch {
   std::vector<SVtx> chain_v;
   std::vector<Chain> chains;
   Region out;
+  // Mesh sources: the cell cut by one triangle, the breadth-first queue over triangles, the
+  // cell that last visited each triangle, and the last seed triangle (start of the next walk).
+  Region piece;
+  std::vector<Index> queue, seen;
+  Index hint = 0;
 };
+
+/// +1 when the two circles bound the same cap, −1 when opposite caps (same circle, the
+/// other side), 0 otherwise (to rounding).
+int coincidence(const Circ& a, const Circ& b) {
+  constexpr double kTol = 1e-13;
+  if ((a.m - b.m).lpNorm<Eigen::Infinity>() <= kTol && std::abs(a.c - b.c) <= kTol) return 1;
+  if ((a.m + b.m).lpNorm<Eigen::Infinity>() <= kTol && std::abs(a.c + b.c) <= kTol) return -1;
+  return 0;
+}
 
 /// Intersects the region with the cap of circles[q] (all loops; exits joined to the next
 /// entry counter-clockwise along the new circle, which keeps the region on the left).
@@ -172,6 +188,14 @@ void clip(Region& R, int q, Scratch& S) {
       S.frames[k] = f;
       const int k1 = k + 1 < e ? k + 1 : b;
       const double phib = m == 1 ? kTwoPi : angle_to(f, R.v[k1].p);
+      S.arc_first[k] = static_cast<int>(S.pieces.size());
+      if (const int co = coincidence(C, N)) {
+        // The arc lies on the new circle (a cell edge along a triangle edge of a source
+        // mesh): inside when the two caps are the same, outside when they are opposite.
+        S.pieces.push_back({0.0, co > 0});
+        (co > 0 ? any_in : any_out) = true;
+        continue;
+      }
       // g(φ) = N.c − ⟨x(φ), N.m⟩ = A + B cos φ + Cc sin φ, inside where g ≤ 0.
       const double A = N.c - C.c * C.m.dot(N.m);
       const double B = -C.s * f.e1.dot(N.m), Cc = -C.s * f.e2.dot(N.m);
@@ -187,7 +211,6 @@ void clip(Region& R, int q, Scratch& S) {
         }
         if (nr == 2 && roots[0] > roots[1]) std::swap(roots[0], roots[1]);
       }
-      S.arc_first[k] = static_cast<int>(S.pieces.size());
       double a = 0;
       for (int r = 0; r <= nr; ++r) {
         const double bb = r < nr ? roots[r] : phib;
@@ -278,9 +301,25 @@ void clip(Region& R, int q, Scratch& S) {
   } else {
     // No crossing: the new circle bounds the result iff it lies in the old region, which is
     // the intersection of the caps applied so far (circles are applied in index order).
+    // Then all of it is inside, else all of it is outside, up to isolated points where it
+    // touches the boundary (a circle through a vertex of the region: sites and source mesh
+    // vertices in symmetric position): three points spread on it are tested and the one
+    // farthest inside decides. A circle that coincides with an earlier one adds nothing
+    // (same cap: the region is inside it) or leaves nothing of positive area (opposite cap).
     bool inside = true;
     for (int j = 0; j < q && inside; ++j)
-      if (p0.dot(S.circles[j].m) < S.circles[j].c - 1e-15) inside = false;
+      if (coincidence(S.circles[j], N) != 0) inside = false;
+    if (inside) {
+      double best = -INFINITY;
+      for (int t = 0; t < 3; ++t) {
+        const double a = 0.5 + t * kTwoPi / 3;  // away from p0, often a symmetric point
+        const Vector3d x = N.c * N.m + N.s * (std::cos(a) * fN.e1 + std::sin(a) * fN.e2);
+        double slack = INFINITY;
+        for (int j = 0; j < q; ++j) slack = std::min(slack, x.dot(S.circles[j].m) - S.circles[j].c);
+        best = std::max(best, slack);
+      }
+      inside = best > 1e-15;
+    }
     if (inside) {
       S.out.v.push_back({p0, q});
       S.out.start.push_back(static_cast<int>(S.out.v.size()));
@@ -296,20 +335,29 @@ struct CellSums {
   Vector3d first = Vector3d::Zero();
 };
 
-/// Closed-form integrals of a clipped region (Gauss–Bonnet with χ = 2 − #loops, vector area
-/// ½∮ x × dx); facet lengths and couplings per slot.
-CellSums integrate(const Region& R, const Scratch& S, double* facet_side, double* coupling_side,
-                   bool& origin_active) {
+/// Closed-form integrals of a clipped region; facet lengths and couplings per slot, times rho
+/// (none when facet_side is null).
+///
+/// Area: per loop, a fan of spherical triangles from its first vertex over the great-circle
+/// chords, plus for each arc the signed segment between chord and arc (the sector of its cap,
+/// Δφ(1 − c), less the triangle (centre, p, q)); its error is proportional to the area itself.
+/// That sum is the area modulo 4π; the branch comes from Gauss–Bonnet (χ = 2 − #loops), which
+/// alone would subtract terms near 2π and lose ~1e-16 absolute per cell (summed over 10⁵ cells,
+/// more than 1e-12 of 4π). Gauss–Bonnet is kept where the two disagree beyond rounding
+/// (nearly antipodal fan vertices). First moment: the vector area ½∮ x × dx.
+CellSums integrate(const Region& R, const Scratch& S, double rho, double* facet_side,
+                   double* coupling_side, bool& origin_active) {
   CellSums out;
   if (R.state == Region::Empty) return out;
   if (R.state == Region::Sphere) {
     out.area = 2 * kTwoPi;
     return out;
   }
-  double turn = 0, geod = 0;
+  double turn = 0, geod = 0, fan = 0;
   Vector3d vec = Vector3d::Zero();
   for (int l = 0; l < R.loops(); ++l) {
     const int b = R.start[l], e = R.start[l + 1], m = e - b;
+    const Vector3d& v0 = R.v[b].p;
     for (int k = b; k < e; ++k) {
       const Circ& C = S.circles[R.v[k].circ];
       const Vector3d& p = R.v[k].p;
@@ -318,26 +366,94 @@ CellSums integrate(const Region& R, const Scratch& S, double* facet_side, double
       geod += C.c * dphi;
       vec += C.s * C.s * dphi * C.m + C.c * C.m.cross(q - p);
       if (C.tag >= 0) {
-        facet_side[C.tag] += C.s * dphi;
-        coupling_side[C.tag] += dphi * C.h;
-      } else if (dphi > 0) {
+        if (facet_side) {
+          facet_side[C.tag] += rho * C.s * dphi;
+          coupling_side[C.tag] += rho * dphi * C.h;
+        }
+      } else if (C.tag == kOriginTag && dphi > 0) {
         origin_active = true;
       }
       if (m > 1) {
         const Circ& Cp = S.circles[R.v[k > b ? k - 1 : e - 1].circ];
         const Vector3d tin = Cp.m.cross(p), tout = C.m.cross(p);
         turn += std::atan2(p.dot(tin.cross(tout)), tin.dot(tout));
+        fan += dphi * (1 - C.c) - detail::signed_spherical_triangle_area(p, q, C.m);
+        if (k > b && k + 1 < e) fan += detail::signed_spherical_triangle_area(v0, p, q);
+      } else {
+        fan += kTwoPi * (1 - C.c);
       }
     }
   }
-  out.area = kTwoPi * (2 - R.loops()) - turn - geod;
+  constexpr double kFourPi = 2 * kTwoPi;
+  const double gauss_bonnet = kTwoPi * (2 - R.loops()) - turn - geod;
+  fan += kFourPi * std::round((gauss_bonnet - fan) / kFourPi);
+  out.area = std::abs(fan - gauss_bonnet) <= 1e-10 ? fan : gauss_bonnet;
   out.first = 0.5 * vec;
   return out;
 }
 
-}  // namespace
+/// Integrals of a cell over a triangulated source: the cell (its circles 0 … nc − 1 in
+/// S.circles, uniform area cell_area) cut by each triangle it meets, weighted by the
+/// triangle's density; facets and couplings weighted likewise. Triangles are visited
+/// breadth-first across edges from the one holding `seed` (those whose interior meets the
+/// open cell are edge-connected); if the pieces' areas do not add up to the cell's (the seed
+/// outside the cell, a cell in several parts), the remaining triangles are all tried.
+CellSums integrate_on_mesh(const Region& cell, double cell_area, Index i,
+                           const SphericalDomain& dom, const Vector3d& seed, Scratch& S,
+                           double* facet_side, double* coupling_side) {
+  const Index m = dom.triangles().rows();
+  if (static_cast<Index>(S.seen.size()) != m) S.seen.assign(m, -1);
+  const int nc = static_cast<int>(S.circles.size());
+  const VectorXd& rho = dom.triangle_density();
+  CellSums total;
+  double covered = 0;
+  bool unused = false;
+  auto piece = [&](Index t) {
+    S.circles.resize(nc);
+    for (int k = 0; k < 3; ++k) S.circles.push_back({dom.edge_normal(t, k), 0.0, 1.0, kTriangleTag, 0.0});
+    S.piece.state = cell.state;
+    S.piece.v = cell.v;
+    S.piece.start = cell.start;
+    for (int q = nc; q < nc + 3 && S.piece.state != Region::Empty; ++q) clip(S.piece, q, S);
+    const CellSums cs = integrate(S.piece, S, rho[t], facet_side, coupling_side, unused);
+    // Slivers along a shared boundary (a cell edge on a triangle edge) are rounding: dropped,
+    // so that a cell over zero-density triangles only has measure 0, not 1e-17.
+    if (!(cs.area > 1e-14 * dom.triangle_area()[t])) return false;
+    covered += cs.area;
+    total.area += rho[t] * cs.area;
+    total.first += rho[t] * cs.first;
+    return true;
+  };
+  const Index t0 = dom.locate(seed, S.hint);
+  S.hint = t0;
+  S.queue.assign(1, t0);
+  S.seen[t0] = i;
+  for (std::size_t h = 0; h < S.queue.size(); ++h) {
+    const Index t = S.queue[h];
+    if (!piece(t)) continue;
+    for (int k = 0; k < 3; ++k) {
+      const Index u = dom.adjacency()(t, k);
+      if (S.seen[u] != i) {
+        S.seen[u] = i;
+        S.queue.push_back(u);
+      }
+    }
+  }
+  if (!(std::abs(covered - cell_area) <= 1e-11 * cell_area))
+    for (Index t = 0; t < m; ++t)
+      if (S.seen[t] != i) {
+        S.seen[t] = i;
+        piece(t);
+      }
+  S.circles.resize(nc);
+  return total;
+}
 
-SphericalPowerCells compute_spherical_power_cells(const Points3& y, const VectorXd& w) {
+/// The cells; with stop_if_hidden, a diagram that hides a target (an empty cell: a Newton
+/// trial that will be rejected) is returned without integrating (mass 0, empty_cells set).
+SphericalPowerCells spherical_cells(const SphericalDomain& domain, const Points3& y,
+                                    const VectorXd& w, bool stop_if_hidden) {
+  const bool mesh = domain.kind() == SphericalDomain::Kind::Triangulated;
   const Index n = y.rows();
   if (w.size() != n)
     throw InputError("compute_spherical_power_cells: " + std::to_string(w.size()) +
@@ -357,6 +473,16 @@ SphericalPowerCells compute_spherical_power_cells(const Points3& y, const Vector
   const double W0 = wmax - 1 + kOriginMargin - attempt;
   R.diagram = build_sphere_diagram(y, w, W0);
   R.diagram_seconds += R.diagram.seconds;
+  if (stop_if_hidden && attempt == 0) {
+    const Index hidden = R.diagram.num_hidden();
+    if (hidden > 0) {
+      R.mass = VectorXd::Zero(n);
+      R.cost = VectorXd::Zero(n);
+      R.centroid = Points3::Constant(n, 3, std::numeric_limits<double>::quiet_NaN());
+      R.empty_cells = hidden;
+      return R;
+    }
+  }
   t0 = Clock::now();
   const PowerDiagram2& D = R.diagram;
   R.mass = VectorXd::Zero(n);
@@ -391,7 +517,7 @@ SphericalPowerCells compute_spherical_power_cells(const Points3& y, const Vector
         const Vector3d yj = y.row(j).transpose();
         add(yj - yi, 0.5 * (yj.squaredNorm() - yi.squaredNorm() + w[i] - w[j]), k);
       }
-      add(-yi, 0.5 * (-yi.squaredNorm() + w[i] - W0), -1);  // the origin point
+      add(-yi, 0.5 * (-yi.squaredNorm() + w[i] - W0), kOriginTag);
       if (empty) continue;
       // Most restrictive first: the region shrinks to the cell after a few clips.
       std::sort(S.circles.begin(), S.circles.end(),
@@ -401,9 +527,16 @@ SphericalPowerCells compute_spherical_power_cells(const Points3& y, const Vector
       for (int q = 0; q < static_cast<int>(S.circles.size()) && Rg.state != Region::Empty; ++q)
         clip(Rg, q, S);
       bool active = false;
-      const CellSums cs = integrate(Rg, S, fside.data(), cside.data(), active);
+      CellSums cs = integrate(Rg, S, 1.0, mesh ? nullptr : fside.data(),
+                              mesh ? nullptr : cside.data(), active);
       if (active) origin_active = true;
       if (!(cs.area > 0)) continue;
+      if (mesh) {
+        const double l = cs.first.norm();
+        const Vector3d seed = l > 0 ? Vector3d(cs.first / l) : yi;
+        cs = integrate_on_mesh(Rg, cs.area, i, domain, seed, S, fside.data(), cside.data());
+        if (!(cs.area > 0)) continue;
+      }
       R.mass[i] = cs.area;
       R.centroid.row(i) = (cs.first / cs.area).transpose();
       R.cost[i] = cs.area * (1 + yi.squaredNorm()) - 2 * yi.dot(cs.first);
@@ -419,8 +552,24 @@ SphericalPowerCells compute_spherical_power_cells(const Points3& y, const Vector
   return R;
 }
 
+}  // namespace
+
+SphericalPowerCells compute_spherical_power_cells(const Points3& y, const VectorXd& w) {
+  return compute_spherical_power_cells(SphericalDomain::uniform(), y, w);
+}
+
+SphericalPowerCells compute_spherical_power_cells(const SphericalDomain& domain, const Points3& y,
+                                                  const VectorXd& w) {
+  return spherical_cells(domain, y, w, false);
+}
+
 SphericalOtResult solve_spherical_ot(const Points3& targets, const VectorXd& masses,
                                      const SemiDiscreteOtOptions& opt) {
+  return solve_spherical_ot(SphericalDomain::uniform(), targets, masses, opt);
+}
+
+SphericalOtResult solve_spherical_ot(const SphericalDomain& domain, const Points3& targets,
+                                     const VectorXd& masses, const SemiDiscreteOtOptions& opt) {
   const auto t_start = Clock::now();
   SphericalOtResult R;
   const Index n = targets.rows();
@@ -446,11 +595,12 @@ SphericalOtResult solve_spherical_ot(const Points3& targets, const VectorXd& mas
   }
   if (Index a, b; detail::find_coincident_rows(y, a, b))
     return fail("targets " + std::to_string(a) + " and " + std::to_string(b) + " coincide");
-  R.mass_scale = 4 * M_PI / masses.sum();
+  R.mass_scale = domain.measure() / masses.sum();
   const VectorXd nu = masses * R.mass_scale;
   R.target_mass = nu;
+  bool trial = false;  // Newton trials with a hidden target are rejected unintegrated
   auto evaluate = [&](const VectorXd& ww) {
-    SphericalPowerCells c = compute_spherical_power_cells(y, ww);
+    SphericalPowerCells c = spherical_cells(domain, y, ww, trial);
     R.diagram_seconds += c.diagram_seconds;
     R.integration_seconds += c.integration_seconds;
     ++R.diagrams;
@@ -459,12 +609,15 @@ SphericalOtResult solve_spherical_ot(const Points3& targets, const VectorXd& mas
   VectorXd w = opt.initial_weights.size() == n ? opt.initial_weights : VectorXd::Zero(n);
   R.start = opt.initial_weights.size() == n ? "given" : "voronoi";
   SphericalPowerCells cells = evaluate(w);
-  if (cells.empty_cells > 0) {
-    R.weights = w;
-    R.invalid_input = true;
-    R.status = Status::failure("the start has " + std::to_string(cells.empty_cells) + " empty cells");
+  if (detail::reject_empty_start(
+          R, w, cells,
+          "the start has " + std::to_string(cells.empty_cells) +
+              " empty cells" + (domain.kind() == SphericalDomain::Kind::Triangulated
+                                    ? " (targets over triangles of zero density?)"
+                                    : ""),
+          t_start))
     return R;
-  }
+  trial = true;
   const detail::NewtonFigures F = detail::damped_newton(nu, w, cells, evaluate, opt, t_start);
   detail::fill_result(R, w, cells, F, t_start);
   return R;

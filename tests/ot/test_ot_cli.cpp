@@ -1,5 +1,5 @@
 // Tests of `brenier ot`: output columns and order, accuracy recomputed from the file, the
-// sphere variant, and bad input reported with file and line.
+// sphere variants (uniform and per-face density on a spherical mesh), and bad input reported with file and line.
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include <gtest/gtest.h>
 
@@ -8,6 +8,8 @@
 #include <sstream>
 #include <vector>
 
+#include "brenier/ot/semi_discrete_ot.h"
+#include "ot_test_helpers.h"
 #include "test_support.h"
 
 #ifdef BRENIER_EXE
@@ -46,7 +48,8 @@ TEST(OtCli, DiskOutputInInputOrderWithAccurateAreas) {
   write_text(tmp / "pts.csv", pts.str());
   const auto r = run_brenier("ot --points '" + (tmp / "pts.csv").string() +
                              "' --domain disk -o '" + (tmp / "out.csv").string() +
-                             "' --tol 1e-9 --report '" + (tmp / "r.json").string() + "'");
+                             "' --tol 1e-9 --report '" + (tmp / "r.json").string() +
+                             "' --weights-low '" + (tmp / "low.txt").string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::string header;
   const auto rows = read_csv(tmp / "out.csv", header);
@@ -64,6 +67,26 @@ TEST(OtCli, DiskOutputInInputOrderWithAccurateAreas) {
   }
   EXPECT_NEAR(area, M_PI, 1e-12 * M_PI);
   EXPECT_NE(read_text(tmp / "r.json").find("\"iterations\""), std::string::npos);
+  // Weights are written with 17 significant digits: they read back as the library's doubles,
+  // and --weights-low holds the low-order parts.
+  Points2 y(in.size(), 2);
+  VectorXd nu(in.size());
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    y.row(i) << in[i][0], in[i][1];
+    nu[i] = in[i][2];
+  }
+  SemiDiscreteOtOptions o;
+  o.tolerance = 1e-9;
+  const auto R = solve_semi_discrete_ot(PlanarDomain::disk(), y, nu, o);
+  ASSERT_TRUE(R.status.ok);
+  std::istringstream low(read_text(tmp / "low.txt"));
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i][3], R.weights[i]) << "row " << i;
+    double l = NAN;
+    ASSERT_TRUE(low >> l);
+    EXPECT_EQ(l, R.weights_low[i]);
+    EXPECT_LE(std::abs(l), std::abs(R.weights[i]) * 1.2e-16 + 1e-300);
+  }
 }
 
 TEST(OtCli, SphereColumns) {
@@ -88,6 +111,60 @@ TEST(OtCli, SphereColumns) {
   double area = 0;
   for (const auto& row : rows) area += row[5];
   EXPECT_NEAR(area, 4 * M_PI, 1e-11);
+}
+
+TEST(OtCli, SphereMeshWithFaceDensity) {
+  TempDir tmp;
+  Points3 V;
+  Triangles F;
+  octasphere(2, V, F);
+  std::ostringstream off, dens;
+  off.precision(17);
+  off << "OFF\n" << V.rows() << ' ' << F.rows() << " 0\n";
+  for (Index i = 0; i < V.rows(); ++i) off << V(i, 0) << ' ' << V(i, 1) << ' ' << V(i, 2) << '\n';
+  for (Index t = 0; t < F.rows(); ++t) off << "3 " << F(t, 0) << ' ' << F(t, 1) << ' ' << F(t, 2) << '\n';
+  const VectorXd rho = hemisphere_density(V, F, 4, 1);
+  for (double r : rho) dens << r << '\n';
+  write_text(tmp / "s.off", off.str());
+  write_text(tmp / "d.txt", dens.str());
+  std::mt19937 rng(3);
+  std::normal_distribution<double> N(0, 1);
+  std::ostringstream pts;
+  pts.precision(17);
+  pts << "x,y,z,mass\n";
+  std::vector<double> mass;
+  for (int i = 0; i < 100; ++i) {
+    double v[3] = {N(rng), N(rng), N(rng)};
+    const double l = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    mass.push_back(1 + (i % 2));
+    pts << v[0] / l << ',' << v[1] / l << ',' << v[2] / l << ',' << mass.back() << '\n';
+  }
+  write_text(tmp / "p.csv", pts.str());
+  const auto r = run_brenier("ot --points '" + (tmp / "p.csv").string() +
+                             "' --domain sphere-mesh '" + (tmp / "s.off").string() +
+                             "' --density '" + (tmp / "d.txt").string() + "' --tol 1e-9 -o '" +
+                             (tmp / "o.csv").string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::string header;
+  const auto rows = read_csv(tmp / "o.csv", header);
+  EXPECT_EQ(header, "x,y,z,mass,weight,area,cx,cy,cz");
+  ASSERT_EQ(rows.size(), 100u);
+  const double total = 150, measure = 10 * M_PI;  // 4 × 2π + 1 × 2π
+  double sum = 0;
+  for (int i = 0; i < 100; ++i) {
+    const double target = mass[i] * measure / total;
+    EXPECT_LE(std::abs(rows[i][5] - target) / target, 1e-9);
+    sum += rows[i][5];
+  }
+  EXPECT_NEAR(sum, measure, 1e-11 * measure);
+  // a density file of the wrong length is refused, naming the file
+  write_text(tmp / "short.txt", "1\n2\n");
+  const auto bad = run_brenier("ot --points '" + (tmp / "p.csv").string() +
+                               "' --domain sphere-mesh '" + (tmp / "s.off").string() +
+                               "' --density '" + (tmp / "short.txt").string() + "' -o '" +
+                               (tmp / "o2.csv").string() + "'");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("short.txt"), std::string::npos) << bad.err;
 }
 
 TEST(OtCli, BadInputNamesFileAndLine) {
