@@ -32,12 +32,14 @@ FlowStats solve_flow(IntrinsicTriangulation& T, const std::vector<double>& targe
     if (T.is_used_vertex(v) && !fixed[v]) index[v] = n++;
   std::vector<double>& u = T.u();
   const long flips0 = T.total_flips();
-  T.make_delaunay();
 
-  std::vector<double> theta, w;
+  // theta, w: angle sums and cotan weights (the Hessian's entries) at the point of the last
+  // residual evaluation; still valid from the previous solve when u and the triangulation
+  // have not changed since (only the targets did).
+  std::vector<double>& theta = workspace.theta;
+  std::vector<double>& w = workspace.w;
   VectorXd r(n);
-  auto residual = [&](VectorXd& res) {
-    T.angle_sums(theta);
+  auto residual_from_theta = [&](VectorXd& res) {
     double m = 0;
     for (int v = 0; v < nv; ++v)
       if (index[v] >= 0) {
@@ -46,7 +48,15 @@ FlowStats solve_flow(IntrinsicTriangulation& T, const std::vector<double>& targe
       }
     return m;
   };
-  double err = residual(r);
+  auto residual = [&](VectorXd& res) {
+    T.angles(theta, &w);
+    workspace.u_at_angles = u;
+    workspace.flips_at_angles = T.total_flips();
+    return residual_from_theta(res);
+  };
+  const bool current = workspace.flips_at_angles == T.total_flips() && workspace.u_at_angles == u;
+  if (!current) T.make_delaunay();
+  double err = current ? residual_from_theta(r) : residual(r);
   SpdSolver& solver = workspace.solver;
   std::vector<Triplet> trip;
   VectorXd d, r_new(n);
@@ -60,13 +70,15 @@ FlowStats solve_flow(IntrinsicTriangulation& T, const std::vector<double>& targe
       break;
     }
     ++stats.iterations;
+    // A few flips since the factorization change a few Hessian entries only: the old factor
+    // still gives a contracting chord step (checked: reuse_ok).
     const bool reuse = workspace.have_factor && workspace.reuse_ok &&
-                       workspace.flips_at_factor == T.total_flips() &&
+                       T.total_flips() - workspace.flips_at_factor <= T.num_edges() / 100 &&
                        workspace.index_at_factor == index;
     Status st;
     if (!reuse) {
-      // Hessian: cotan Laplacian of the current Delaunay triangulation on free vertices.
-      T.cotan_weights(w);
+      // Hessian: cotan Laplacian of the current Delaunay triangulation on free vertices
+      // (w was computed with the residual at the current point).
       trip.clear();
       VectorXd diag = VectorXd::Zero(n);
       for (int e = 0; e < T.num_edges(); ++e) {

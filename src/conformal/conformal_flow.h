@@ -32,8 +32,9 @@ struct FlowStats {
 
 /// Reused between solves: the factorization keeps its symbolic analysis while the
 /// intrinsic connectivity does not change.
-/// A factorization is reused (a chord Newton step) while the connectivity is unchanged and
-/// the previous reused step contracted the residual well; otherwise the Hessian is refactored.
+/// A factorization is reused (a chord Newton step) while the connectivity has changed by few
+/// flips (≤ 1 % of the edges) and the previous step contracted the residual well; otherwise
+/// the Hessian is refactored.
 struct FlowWorkspace {
   explicit FlowWorkspace(SolverBackend backend) : solver(backend) {}
   SpdSolver solver;
@@ -42,6 +43,10 @@ struct FlowWorkspace {
   long flips_at_factor = -1;
   bool reuse_ok = false;
   std::vector<int> index_at_factor;
+  /// Angle sums and cotan weights of the last residual evaluation, at u_at_angles with the
+  /// triangulation after flips_at_angles flips (a Delaunay one).
+  std::vector<double> theta, w, u_at_angles;
+  long flips_at_angles = -1;
 };
 
 /// Solves θ(u) = Θ at the vertices with fixed[v] == 0 (u of fixed vertices is kept).

@@ -3,18 +3,45 @@
 #include "intrinsic_triangulation.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <cmath>
 #include <deque>
+#include <limits>
 #include <numeric>
 
 #include "brenier/core/error.h"
 
 namespace brenier::conformal_detail {
 
-TriangleAngles triangle_angles(double la, double lb, double lc) {
+namespace {
+/// atan(x) for x ≥ 0 (Cephes' atan: range reduction to |x| ≤ 0.66 and a rational
+/// approximation; measured within 1 ulp of the correctly rounded value): several times fewer
+/// instructions than the libm call in the flow's hot loop.
+inline double atan_nonneg(double x) {
+  constexpr double kTan3PiOver8 = 2.41421356237309504880, kMoreBits = 6.123233995736765886130e-17;
+  double y = 0, off = 0;
+  if (x > kTan3PiOver8) {
+    y = M_PI_2;
+    off = kMoreBits;
+    x = -1.0 / x;
+  } else if (x > 0.66) {
+    y = M_PI_4;
+    off = 0.5 * kMoreBits;
+    x = (x - 1.0) / (x + 1.0);
+  }
+  const double z = x * x;
+  const double p = (((-8.750608600031904122785e-1 * z - 1.615753718733365076637e1) * z -
+                     7.500855792314704667340e1) * z - 1.228866684490136173410e2) * z -
+                   6.485021904942025371773e1;
+  const double q = ((((z + 2.485846490142306297962e1) * z + 1.650270098316988542046e2) * z +
+                     4.328810604912902668951e2) * z + 4.853903996359136964868e2) * z +
+                   1.945506571482613964425e2;
+  return y + (x * (z * p / q) + x + off);
+}
+
+/// triangle_angles for side lengths a, b, c > 0 scaled so that the longest is 1.
+TriangleAngles angles_of_unit_sides(double a, double b, double c) {
   TriangleAngles t;
-  const double m = std::max({la, lb, lc});
-  const double a = std::exp(la - m), b = std::exp(lb - m), c = std::exp(lc - m);
   // s - a etc. computed without cancellation beyond one subtraction.
   const double sa = 0.5 * (b + c - a), sb = 0.5 * (c + a - b), sc = 0.5 * (a + b - c);
   const double s = 0.5 * (a + b + c);
@@ -31,14 +58,27 @@ TriangleAngles triangle_angles(double la, double lb, double lc) {
     return t;
   }
   const double area4 = 4.0 * std::sqrt(s * sa * sb * sc);  // 4·area
-  t.angle[0] = 2.0 * std::atan2(std::sqrt(sb * sc), std::sqrt(s * sa));
-  t.angle[1] = 2.0 * std::atan2(std::sqrt(sc * sa), std::sqrt(s * sb));
+  // half-angle formula tan(A/2) = √((s−b)(s−c) / (s(s−a)))
+  t.angle[0] = 2.0 * atan_nonneg(std::sqrt((sb * sc) / (s * sa)));
+  t.angle[1] = 2.0 * atan_nonneg(std::sqrt((sc * sa) / (s * sb)));
   t.angle[2] = M_PI - t.angle[0] - t.angle[1];  // (one atan2 fewer: the flow's hot loop)
   // cot A = (b² + c² − a²) / (4·area) = 2(s(s−a) − (s−b)(s−c)) / (4·area)
-  t.cot[0] = 2.0 * (s * sa - sb * sc) / area4;
-  t.cot[1] = 2.0 * (s * sb - sc * sa) / area4;
-  t.cot[2] = 2.0 * (s * sc - sa * sb) / area4;
+  const double inv = 2.0 / area4;
+  t.cot[0] = (s * sa - sb * sc) * inv;
+  t.cot[1] = (s * sb - sc * sa) * inv;
+  t.cot[2] = (s * sc - sa * sb) * inv;
   return t;
+}
+
+/// Scaled lengths are used when every edge length is within e^±kScaledRange of a common
+/// scale (squares and products of two stay far from overflow and underflow); otherwise every
+/// formula works on log lengths directly (conformal crowding).
+constexpr double kScaledRange = 300.0;
+}  // namespace
+
+TriangleAngles triangle_angles(double la, double lb, double lc) {
+  const double m = std::max({la, lb, lc});
+  return angles_of_unit_sides(std::exp(la - m), std::exp(lb - m), std::exp(lc - m));
 }
 
 IntrinsicTriangulation::IntrinsicTriangulation(const Points3& V, const Triangles& F)
@@ -56,13 +96,19 @@ IntrinsicTriangulation::IntrinsicTriangulation(const Points3& V, const Triangles
       used_vertex_[F(f, k)] = 1;
     }
   // Pair halfedges by their undirected key.
-  std::vector<int> order(nh);
-  std::iota(order.begin(), order.end(), 0);
   auto key = [&](int h) {
     const int a = vert_[h], b = vert_[next(h)];
     return std::pair<int, int>(std::min(a, b), std::max(a, b));
   };
-  std::sort(order.begin(), order.end(), [&](int x, int y) { return key(x) < key(y); });
+  // (edge key, halfedge) pairs: a plain integer sort
+  std::vector<std::pair<uint64_t, int>> packed(nh);
+  for (int h = 0; h < nh; ++h) {
+    const auto [a, b] = key(h);
+    packed[h] = {static_cast<uint64_t>(a) * static_cast<uint64_t>(nv_) + static_cast<uint64_t>(b), h};
+  }
+  std::sort(packed.begin(), packed.end());
+  std::vector<int> order(nh);
+  for (int i = 0; i < nh; ++i) order[i] = packed[i].second;
   for (int i = 0; i < nh;) {
     int j = i + 1;
     while (j < nh && key(order[j]) == key(order[i])) ++j;
@@ -116,15 +162,68 @@ double twice_cos_opposite(double la, double lb, double lc) {
 }
 }  // namespace
 
-bool IntrinsicTriangulation::is_delaunay(int e) const {
+void IntrinsicTriangulation::EdgeLengths::ensure(const IntrinsicTriangulation& T) {
+  if (flips_at == T.total_flips_ && u_at == T.u_) return;
+  compute(T);
+}
+
+bool IntrinsicTriangulation::EdgeLengths::compute(const IntrinsicTriangulation& T) {
+  u_at = T.u_;
+  flips_at = T.total_flips_;
+  const int ne = T.num_edges();
+  log.resize(ne);
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (int e = 0; e < ne; ++e) {
+    log[e] = T.log_length(e);
+    lo = std::min(lo, log[e]);
+    hi = std::max(hi, log[e]);
+  }
+  scaled = std::isfinite(lo) && std::isfinite(hi) && hi - lo < 2 * kScaledRange;
+  if (scaled) {
+    shift = 0.5 * (lo + hi);
+    length.resize(ne);
+    for (int e = 0; e < ne; ++e) length[e] = std::exp(log[e] - shift);
+  }
+  return scaled;
+}
+
+void IntrinsicTriangulation::EdgeLengths::update(const IntrinsicTriangulation& T, int e) {
+  flips_at = T.total_flips_;
+  log[e] = T.log_length(e);
+  if (!scaled) return;
+  if (std::abs(log[e] - shift) < kScaledRange)
+    length[e] = std::exp(log[e] - shift);
+  else
+    compute(T);  // a flipped edge left the common scale's range
+}
+
+TriangleAngles IntrinsicTriangulation::face_angles(int f, const EdgeLengths& L) const {
+  // corner k (vertex(3f+k)) is opposite the halfedge 3f + (k+1)%3.
+  const int e0 = edge_[3 * f + 1], e1 = edge_[3 * f + 2], e2 = edge_[3 * f + 0];
+  if (!L.scaled) return triangle_angles(L.log[e0], L.log[e1], L.log[e2]);
+  const double a = L.length[e0], b = L.length[e1], c = L.length[e2];
+  const double inv = 1.0 / std::max({a, b, c});
+  return angles_of_unit_sides(a * inv, b * inv, c * inv);
+}
+
+bool IntrinsicTriangulation::is_delaunay(int e, const EdgeLengths& L) const {
   // Delaunay criterion in Penner coordinates (Gillespie–Springborn–Crane 2021, eq. for the
   // ideal Delaunay condition): cos θ_k + cos θ_l ≥ 0 written with lengths only, so it is
   // defined even where a triangle inequality fails, and the flip algorithm terminates.
   const int h = edge_he_[e], t = twin_[h];
   if (t < 0) return true;
-  const double le = log_length(e);
-  const double ca = twice_cos_opposite(le, log_length(edge_[next(h)]), log_length(edge_[prev(h)]));
-  const double cb = twice_cos_opposite(le, log_length(edge_[next(t)]), log_length(edge_[prev(t)]));
+  const int e1 = edge_[next(h)], e2 = edge_[prev(h)], e3 = edge_[next(t)], e4 = edge_[prev(t)];
+  double ca, cb;
+  if (L.scaled) {
+    const double a = L.length[e], a2 = a * a;
+    const double b = L.length[e1], c = L.length[e2], d = L.length[e3], g = L.length[e4];
+    ca = (b * b + c * c - a2) / (b * c);
+    cb = (d * d + g * g - a2) / (d * g);
+  } else {
+    const double le = L.log[e];
+    ca = twice_cos_opposite(le, L.log[e1], L.log[e2]);
+    cb = twice_cos_opposite(le, L.log[e3], L.log[e4]);
+  }
   return ca + cb >= -1e-12;
 }
 
@@ -163,7 +262,10 @@ void IntrinsicTriangulation::flip(int e) {
 
 long IntrinsicTriangulation::make_delaunay() {
   const int ne = num_edges();
-  std::vector<char> queued(ne, 1);
+  EdgeLengths& L = scratch_;
+  L.ensure(*this);
+  std::vector<char>& queued = queued_;
+  queued.assign(ne, 1);
   std::deque<int> queue(ne);
   std::iota(queue.begin(), queue.end(), 0);
   long flips = 0;
@@ -172,7 +274,7 @@ long IntrinsicTriangulation::make_delaunay() {
     const int e = queue.front();
     queue.pop_front();
     queued[e] = 0;
-    if (is_delaunay(e)) continue;
+    if (is_delaunay(e, L)) continue;
     const int h = edge_he_[e], t = twin_[h];
     // an edge whose two faces coincide around a degree-1 vertex cannot be flipped
     if (h / 3 == t / 3) continue;
@@ -184,6 +286,7 @@ long IntrinsicTriangulation::make_delaunay() {
       if (bad) continue;
     }
     flip(e);
+    L.update(*this, e);
     ++flips;
     const int f0 = edge_he_[e] / 3, f1 = twin_[edge_he_[e]] / 3;
     for (int k = 0; k < 3; ++k)
@@ -198,22 +301,25 @@ long IntrinsicTriangulation::make_delaunay() {
   return queue.empty() ? flips : -1;
 }
 
-void IntrinsicTriangulation::angle_sums(std::vector<double>& theta) const {
+void IntrinsicTriangulation::angles(std::vector<double>& theta, std::vector<double>* w) const {
+  EdgeLengths& L = scratch_;
+  L.ensure(*this);
   theta.assign(nv_, 0.0);
+  if (w) w->assign(num_edges(), 0.0);
   for (int f = 0; f < nf_; ++f) {
-    const TriangleAngles A = face_angles(f);
+    const TriangleAngles A = face_angles(f, L);
     for (int k = 0; k < 3; ++k) theta[vert_[3 * f + k]] += A.angle[k];
+    // the edge of halfedge 3f+k is opposite corner (k+2)%3
+    if (w && !A.degenerate)
+      for (int k = 0; k < 3; ++k) (*w)[edge_[3 * f + k]] += 0.5 * A.cot[(k + 2) % 3];
   }
 }
 
+void IntrinsicTriangulation::angle_sums(std::vector<double>& theta) const { angles(theta, nullptr); }
+
 void IntrinsicTriangulation::cotan_weights(std::vector<double>& w) const {
-  w.assign(num_edges(), 0.0);
-  for (int f = 0; f < nf_; ++f) {
-    const TriangleAngles A = face_angles(f);
-    if (A.degenerate) continue;
-    // the edge of halfedge 3f+k is opposite corner (k+2)%3
-    for (int k = 0; k < 3; ++k) w[edge_[3 * f + k]] += 0.5 * A.cot[(k + 2) % 3];
-  }
+  std::vector<double> theta;
+  angles(theta, &w);
 }
 
 std::vector<std::vector<int>> IntrinsicTriangulation::boundary_loops(

@@ -66,6 +66,8 @@ class IntrinsicTriangulation {
 
   /// Angle sum at every vertex (unused vertices get 0).
   void angle_sums(std::vector<double>& theta) const;
+  /// Angle sums and, when w is non-null, the cotan weights (as cotan_weights) in one pass.
+  void angles(std::vector<double>& theta, std::vector<double>* w) const;
   /// Cotan weights w_e = (cot α + cot β)/2 per edge for the current triangulation.
   void cotan_weights(std::vector<double>& w) const;
 
@@ -79,8 +81,22 @@ class IntrinsicTriangulation {
   std::vector<Complex> layout(int root_face, double log_scale) const;
 
  private:
+  /// Current log length of every edge and, when all of them lie within a common range,
+  /// the lengths scaled by e^{-shift} (cheaper formulas without exp/log per use).
+  /// Kept for the u and flip count it was computed at (reused while both are unchanged).
+  struct EdgeLengths {
+    std::vector<double> log, length;
+    double shift = 0;
+    bool scaled = false;
+    std::vector<double> u_at;
+    long flips_at = -1;
+    void ensure(const IntrinsicTriangulation& T);  ///< compute unless current
+    bool compute(const IntrinsicTriangulation& T);
+    void update(const IntrinsicTriangulation& T, int e);  ///< after edge e changed
+  };
+  TriangleAngles face_angles(int f, const EdgeLengths& L) const;
   void flip(int e);
-  bool is_delaunay(int e) const;
+  bool is_delaunay(int e, const EdgeLengths& L) const;
 
   int nv_ = 0, nf_ = 0;
   std::vector<int> vert_, twin_, edge_, edge_he_;
@@ -88,6 +104,8 @@ class IntrinsicTriangulation {
   std::vector<double> u_;
   std::vector<char> boundary_vertex_, used_vertex_;
   long total_flips_ = 0;
+  mutable EdgeLengths scratch_;  // reused buffers (a triangulation is used by one thread)
+  std::vector<char> queued_;
 };
 
 }  // namespace brenier::conformal_detail

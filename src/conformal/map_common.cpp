@@ -48,6 +48,40 @@ VectorXd vertex_areas(const SurfaceMesh& mesh) {
   return m;
 }
 
+int farthest_vertex(const Triangles& F, Index num_vertices, const std::vector<int>& sources) {
+  // adjacency in compressed rows (each face side in both directions; duplicates are harmless)
+  const Index n = num_vertices;
+  std::vector<int> start(n + 1, 0), nbr(6 * F.rows());
+  for (Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) start[F(f, k) + 1] += 2;
+  for (Index v = 0; v < n; ++v) start[v + 1] += start[v];
+  std::vector<int> fill(start.begin(), start.end() - 1);
+  for (Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = F(f, k), b = F(f, (k + 1) % 3);
+      nbr[fill[a]++] = b;
+      nbr[fill[b]++] = a;
+    }
+  std::vector<int> dist(n, -1), queue;
+  queue.reserve(n);
+  for (int v : sources)
+    if (dist[v] < 0) {
+      dist[v] = 0;
+      queue.push_back(v);
+    }
+  int best = sources.front();
+  for (size_t q = 0; q < queue.size(); ++q) {
+    const int v = queue[q];
+    if (dist[v] > dist[best]) best = v;
+    for (int k = start[v]; k < start[v + 1]; ++k)
+      if (dist[nbr[k]] < 0) {
+        dist[nbr[k]] = dist[v] + 1;
+        queue.push_back(nbr[k]);
+      }
+  }
+  return best;
+}
+
 long untangle_inverted_faces(const SurfaceMesh& mesh, Points3& P, bool sphere,
                              const std::vector<char>& pinned) {
   const Index n = mesh.num_vertices(), m = mesh.num_faces();

@@ -47,6 +47,10 @@ void finish_figures(const SurfaceMesh& mesh, ConformalResult& result, bool spher
 long untangle_inverted_faces(const SurfaceMesh& mesh, Points3& image, bool sphere,
                              const std::vector<char>& pinned);
 
+/// The vertex farthest in edges (breadth-first over the edges of F) from the vertices in
+/// `sources` (non-empty); ties go to the first reached.
+int farthest_vertex(const Triangles& F, Index num_vertices, const std::vector<int>& sources);
+
 /// Vertex masses: a third of the incident input face areas.
 VectorXd vertex_areas(const SurfaceMesh& mesh);
 

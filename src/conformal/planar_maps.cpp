@@ -3,7 +3,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include <algorithm>
 #include <cmath>
-#include <deque>
 #include <limits>
 #include <string>
 
@@ -15,7 +14,6 @@
 #include "brenier/geometry/face_geometry.h"
 #include "brenier/geometry/laplacian.h"
 #include "brenier/solve/spd_solver.h"
-#include "brenier/mesh/topology.h"
 #include "conformal_flow.h"
 #include "map_common.h"
 #include "qc_descent.h"
@@ -27,31 +25,6 @@ using namespace conformal_detail;
 
 /// Relative depth of an inner-loop ear vertex inside its circle (the circle condition allows 1e-4).
 constexpr double kEarDepth = 5e-5;
-
-/// Vertex farthest (in edges) from the boundary; used as the gauge and the layout root.
-int deepest_vertex(const SurfaceMesh& mesh) {
-  const SurfaceTopology topo(mesh.F, mesh.num_vertices());
-  const Index n = mesh.num_vertices();
-  std::vector<int> dist(n, -1);
-  std::deque<int> q;
-  for (const auto& loop : topo.boundary_loops())
-    for (Index v : loop) {
-      dist[v] = 0;
-      q.push_back(v);
-    }
-  int best = mesh.F(0, 0);
-  while (!q.empty()) {
-    const int v = q.front();
-    q.pop_front();
-    if (dist[v] > dist[best]) best = v;
-    for (Index w : topo.vertex_neighbors(v))
-      if (dist[w] < 0) {
-        dist[w] = dist[v] + 1;
-        q.push_back(w);
-      }
-  }
-  return best;
-}
 
 /// Interior refinement of a planar circle map (the boundary loops stay on their circles).
 /// Candidates, the one with the smallest area-weighted QC and every face positively oriented
@@ -121,7 +94,7 @@ void refine_harmonic(const SurfaceMesh& mesh, const IntrinsicTriangulation& T,
       if ((sa.array() <= 0).any()) return std::numeric_limits<double>::infinity();
       for (int v = 0; v < nv; ++v) zt[v] = Complex(P(v, 0), P(v, 1));
     }
-    return image_metrics(mesh, P, false).qc_mean;
+    return mean_qc(mesh, P, false);
   };
   Eigen::MatrixXd zb0(m, 2);
   for (int v = 0; v < nv; ++v)
@@ -312,7 +285,11 @@ ConformalResult planar_circle_map(const SurfaceMesh& mesh, const ConformalOption
   for (int v : ear) is_ear[v] = 1;
   std::vector<double> target(nv, 2 * M_PI);
   std::vector<char> fixed(nv, 0);
-  const int pin = deepest_vertex(mesh);
+  // gauge and layout root: the vertex farthest (in edges) from the boundary
+  std::vector<int> boundary_vertices;
+  for (const auto& loop : loops)
+    boundary_vertices.insert(boundary_vertices.end(), loop.begin(), loop.end());
+  const int pin = farthest_vertex(mesh.F, mesh.num_vertices(), boundary_vertices);
   fixed[pin] = 1;
 
   // Boundary vertices in loop order; x = their angle-sum targets.
@@ -526,7 +503,11 @@ ConformalResult planar_circle_map(const SurfaceMesh& mesh, const ConformalOption
         apply(disk_automorphism(c / d * t));
       }
     } else {
+      // Each step moves the area centroid c to 0 by z ↦ (z − c)/(1 − c̄ z); the conformal
+      // factors take the composite's log |M'| once at the end.
       const VectorXd A = face_areas(mesh.V, mesh.F);
+      const std::vector<Complex> z_start = z;
+      Mobius total;
       for (int it = 0; it < 200; ++it) {
         Complex c(0, 0);
         long double wsum = 0;
@@ -538,8 +519,15 @@ ConformalResult planar_circle_map(const SurfaceMesh& mesh, const ConformalOption
         c /= wsum;
         if (std::abs(c) < 1e-16L) break;
         if (std::abs(c) > 0.9L) c *= 0.9L / std::abs(c);
-        apply(disk_automorphism(c));
+        const Mobius step = disk_automorphism(c);
+        for (int v = 0; v < nv; ++v)
+          if (T.is_used_vertex(v)) z[v] = step(z[v]);
+        total = step * total;
+        const long double s = std::sqrt(std::abs(total.a * total.d - total.b * total.c));
+        total.a /= s, total.b /= s, total.c /= s, total.d /= s;
       }
+      for (int v = 0; v < nv; ++v)
+        if (T.is_used_vertex(v)) lambda[v] += total.log_derivative(z_start[v]);
     }
     {
       int av = loops[outer][0];
@@ -572,7 +560,9 @@ ConformalResult planar_circle_map(const SurfaceMesh& mesh, const ConformalOption
     }
     QcDescentOptions qo;
     qo.max_iterations = opt.qc_descent_iterations;
-    res.qc_mean_before_descent = image_metrics(mesh, P, false).qc_mean;
+    res.qc_mean_before_descent = mean_qc(mesh, P, false);
+    if (!std::isfinite(res.qc_mean_before_descent))
+      res.qc_mean_before_descent = image_metrics(mesh, P, false).qc_mean;
     const QcDescentStats qs = descend_qc(mesh, qc, P, qo);
     res.qc_descent_iterations = qs.iterations + qs.penalty_iterations;
     if (qs.fold_free) {

@@ -193,7 +193,9 @@ class Layout {
 /// Smoothed mean QC (and, with penalty > 0, the fold penalty) with its gradient.
 class QcObjective {
  public:
-  QcObjective(const SurfaceMesh& mesh, bool sphere) : F_(mesh.F), sphere_(sphere) {
+  /// smoothing: ε of K = (s + √(s² − 4 + ε))/2 (0: the exact σmax/σmin).
+  QcObjective(const SurfaceMesh& mesh, bool sphere, double smoothing = 1e-6)
+      : F_(mesh.F), sphere_(sphere), eps_(smoothing) {
     const Index m = mesh.num_faces();
     src_.resize(m);
     total_ = 0;
@@ -221,10 +223,11 @@ class QcObjective {
   /// E(P); grad (n×3) when non-null. `penalty` > 0 adds μ Σ A (q0 − q)₊² over the signed shape
   /// q = 2σ1σ2/(σ1² + σ2²) and does not reject folds; otherwise a fold gives +∞.
   double evaluate(const Points3& P, Points3* grad, double penalty, Index* folded) const {
+    if (!sphere_ && penalty == 0) return evaluate_planar(P, grad);
     if (grad) grad->setZero(P.rows(), 3);
     double e = 0;
     Index nfold = 0;
-    const double eps = 1e-6, q0 = kQ0;
+    const double eps = eps_, q0 = kQ0;
     for (Index f = 0; f < F_.rows(); ++f) {
       const SourceFace& s = src_[f];
       if (s.area == 0) continue;
@@ -293,8 +296,46 @@ class QcObjective {
   }
 
  private:
+  /// evaluate() for a planar image without penalty (the common case, in 2D arithmetic): the
+  /// same formulas with n = (0, 0, n_z).
+  double evaluate_planar(const Points3& P, Points3* grad) const {
+    if (grad) grad->setZero(P.rows(), 3);
+    double e = 0;
+    for (Index f = 0; f < F_.rows(); ++f) {
+      const SourceFace& s = src_[f];
+      if (s.area == 0) continue;
+      const int i0 = F_(f, 0), i1 = F_(f, 1), i2 = F_(f, 2);
+      const double x0 = P(i0, 0), y0 = P(i0, 1);
+      const double ax = P(i1, 0) - x0, ay = P(i1, 1) - y0;  // e1
+      const double bx = P(i2, 0) - x0, by = P(i2, 1) - y0;  // e2
+      const double nz = ax * by - ay * bx;
+      if (!(nz > 0)) return kInf;
+      const double T = s.gi11 * (ax * ax + ay * ay) + 2 * s.gi12 * (ax * bx + ay * by) +
+                       s.gi22 * (bx * bx + by * by);
+      const double sq = 2 * s.area / nz;  // 1/√Δ
+      const double sv = T * sq;            // K + 1/K
+      const double root = std::sqrt(std::max(0.0, sv * sv - 4) + eps_);
+      e += s.area * 0.5 * (sv + root);
+      if (grad) {
+        const double dK = 0.5 * (1 + sv / root);
+        const double dT2 = 2 * s.area * dK * sq, dn = -s.area * dK * sv / nz;
+        // ∂n_z/∂e1 = (e2.y, −e2.x), ∂n_z/∂e2 = (−e1.y, e1.x)
+        const double g1x = dT2 * (s.gi11 * ax + s.gi12 * bx) + dn * by;
+        const double g1y = dT2 * (s.gi11 * ay + s.gi12 * by) - dn * bx;
+        const double g2x = dT2 * (s.gi12 * ax + s.gi22 * bx) - dn * ay;
+        const double g2y = dT2 * (s.gi12 * ay + s.gi22 * by) + dn * ax;
+        (*grad)(i1, 0) += g1x, (*grad)(i1, 1) += g1y;
+        (*grad)(i2, 0) += g2x, (*grad)(i2, 1) += g2y;
+        (*grad)(i0, 0) -= g1x + g2x, (*grad)(i0, 1) -= g1y + g2y;
+      }
+    }
+    if (grad) *grad /= total_;
+    return e / total_;
+  }
+
   const Triangles& F_;
   bool sphere_;
+  double eps_;
   std::vector<SourceFace> src_;
   double total_ = 0, mean_area_ = 1, k0_ = 0;
 };
@@ -391,6 +432,10 @@ int lbfgs(const Layout& L, const QcObjective& obj, VectorXd& x, Points3& P, doub
 }
 
 }  // namespace
+
+double mean_qc(const SurfaceMesh& mesh, const Points3& P, bool sphere) {
+  return QcObjective(mesh, sphere, 0.0).evaluate(P, nullptr, 0, nullptr);
+}
 
 Index count_folded_faces(const Triangles& F, const Points3& P, bool sphere) {
   Index n = 0;

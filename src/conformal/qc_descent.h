@@ -66,6 +66,11 @@ struct QcDescentStats {
 QcDescentStats descend_qc(const SurfaceMesh& mesh, const QcConstraints& c, Points3& P,
                           const QcDescentOptions& options = {});
 
+/// Area-weighted mean σmax/σmin of the image P (faces of zero input area skipped): the figure
+/// metrics/surface_distortion.h reports as qc_mean when no image face is degenerate, at a
+/// fraction of its cost; +∞ when a face is not positively oriented.
+double mean_qc(const SurfaceMesh& mesh, const Points3& P, bool sphere);
+
 /// Number of faces of P that are not positively oriented (planar: signed area; sphere:
 /// normal against the position).
 Index count_folded_faces(const Triangles& F, const Points3& P, bool sphere);

@@ -5,14 +5,12 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <deque>
 #include <limits>
 #include <string>
 
 #include "brenier/conformal/conformal_map.h"
 #include "brenier/core/error.h"
 #include "brenier/geometry/face_geometry.h"
-#include "brenier/mesh/topology.h"
 #include "conformal_flow.h"
 #include "map_common.h"
 #include "qc_descent.h"
@@ -96,23 +94,7 @@ ConformalResult conformal_sphere_map(const SurfaceMesh& mesh, const ConformalOpt
   if (!st.status) throw NumericalError("conformal sphere map: " + st.status.message);
 
   // Layout from a face at the vertex farthest (in edges) from the pole.
-  int far = pole;
-  {
-    const SurfaceTopology topo(mesh.F, nv);
-    std::vector<int> dist(nv, -1);
-    std::deque<int> q{pole};
-    dist[pole] = 0;
-    while (!q.empty()) {
-      const int v = q.front();
-      q.pop_front();
-      if (dist[v] > dist[far]) far = v;
-      for (Index w : topo.vertex_neighbors(v))
-        if (dist[w] < 0) {
-          dist[w] = dist[v] + 1;
-          q.push_back(w);
-        }
-    }
-  }
+  const int far = farthest_vertex(mesh.F, nv, {pole});
   int root = 0;
   for (int h = 0; h < 3 * T.num_faces(); ++h)
     if (T.vertex(h) == far) {
@@ -233,7 +215,7 @@ ConformalResult conformal_sphere_map(const SurfaceMesh& mesh, const ConformalOpt
     qc.sphere = true;
     QcDescentOptions qo;
     qo.max_iterations = opt.qc_descent_iterations;
-    res.qc_mean_before_descent = image_metrics(mesh, res.image, true).qc_mean;
+    res.qc_mean_before_descent = mean_qc(mesh, res.image, true);
     const QcDescentStats qs = descend_qc(mesh, qc, res.image, qo);
     res.qc_descent_iterations = qs.iterations;
     if (qs.fold_free && qs.iterations > 0 && opt.balance) {
