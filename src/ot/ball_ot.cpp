@@ -45,6 +45,18 @@ using detail::seconds_since;
 constexpr double kBallVolume = 4 * M_PI / 3;
 /// Half-width of the box every cell is cut from (any box around B³ gives the same cells ∩ B³).
 constexpr double kBox = 1.05;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Mass continuation (solve_ball_ot): the direct Newton gives up after kDirectHalvings step
+// halvings; each stage asks every cell to change its mass by at most a factor (starting at
+// kContinuationFactor, squared after a stage whose Newton steps were all taken in full,
+// square-rooted after a failed one), is
+// solved to kStageTolerance in at most kStageIterations iterations of kStageHalvings
+// halvings; the last stage (the wanted masses) to the caller's tolerance and limits.
+constexpr int kDirectHalvings = 12;
+constexpr double kContinuationFactor = 4, kMaxContinuationFactor = 1e8;
+constexpr double kStageTolerance = 0.25;
+constexpr int kStageIterations = 12, kStageHalvings = 10, kMaxStages = 200;
 
 std::string fmt(double v) {
   std::ostringstream s;
@@ -148,18 +160,14 @@ PowerDiagram3 build_power_diagram_3(const Points3& sites, const VectorXd& weight
   return d;
 }
 
-BallPowerCells compute_ball_power_cells(const Points3& y, const VectorXd& w) {
+namespace {
+
+/// The cells of the diagram D of (y, w) clipped to B³ and integrated (see
+/// compute_ball_power_cells).
+BallPowerCells integrate_ball_cells(const Points3& y, const VectorXd& w, PowerDiagram3&& diagram) {
   const Index n = y.rows();
-  if (w.size() != n)
-    throw InputError("compute_ball_power_cells: " + std::to_string(w.size()) + " weights for " +
-                     std::to_string(n) + " sites");
-  for (Index i = 0; i < n; ++i)
-    if (!std::isfinite(y(i, 0)) || !std::isfinite(y(i, 1)) || !std::isfinite(y(i, 2)) ||
-        !std::isfinite(w[i]))
-      throw InputError("compute_ball_power_cells: site " + std::to_string(i) +
-                       " has a non-finite coordinate or weight");
   BallPowerCells R;
-  R.diagram = build_power_diagram_3(y, w);
+  R.diagram = std::move(diagram);
   R.diagram_seconds = R.diagram.seconds;
   const auto t0 = Clock::now();
   const PowerDiagram3& D = R.diagram;
@@ -195,9 +203,17 @@ BallPowerCells compute_ball_power_cells(const Points3& y, const VectorXd& w) {
       // The nearest planes first: the polyhedron shrinks to the cell after a few cuts.
       std::sort(S.planes.begin(), S.planes.end(),
                 [](const auto& p, const auto& q) { return p.key < q.key; });
+      // A plane at distance key ≥ R from yᵢ, R the farthest vertex of the polyhedron from yᵢ,
+      // cuts nothing, and neither do the farther ones after it (security radius).
       S.poly.reset_box(kBox);
-      for (const auto& p : S.planes)
+      double radius = kInf;
+      for (const auto& p : S.planes) {
+        if (p.key >= radius) break;
         if (!S.poly.clip(p.n, p.d, p.slot)) break;
+        double r2 = 0;
+        for (const Vector3d& v : S.poly.vertices()) r2 = std::max(r2, (v - yi).squaredNorm());
+        radius = std::sqrt(r2) * (1 + 1e-12);
+      }
       if (S.poly.empty()) continue;
       const detail::BallMoments M = detail::ball_moments(S.poly, fside.data());
       if (!(M.volume > 0)) continue;
@@ -219,6 +235,21 @@ BallPowerCells compute_ball_power_cells(const Points3& y, const VectorXd& w) {
   });
   R.integration_seconds = seconds_since(t0);
   return R;
+}
+
+}  // namespace
+
+BallPowerCells compute_ball_power_cells(const Points3& y, const VectorXd& w) {
+  const Index n = y.rows();
+  if (w.size() != n)
+    throw InputError("compute_ball_power_cells: " + std::to_string(w.size()) + " weights for " +
+                     std::to_string(n) + " sites");
+  for (Index i = 0; i < n; ++i)
+    if (!std::isfinite(y(i, 0)) || !std::isfinite(y(i, 1)) || !std::isfinite(y(i, 2)) ||
+        !std::isfinite(w[i]))
+      throw InputError("compute_ball_power_cells: site " + std::to_string(i) +
+                       " has a non-finite coordinate or weight");
+  return integrate_ball_cells(y, w, build_power_diagram_3(y, w));
 }
 
 BallOtResult solve_ball_ot(const Points3& targets, const VectorXd& masses,
@@ -261,6 +292,24 @@ BallOtResult solve_ball_ot(const Points3& targets, const VectorXd& masses,
     ++R.diagrams;
     return c;
   };
+  // Trial weights of the line search: a diagram with hidden sites has empty cells and is
+  // rejected whatever its integrals, so they are only computed for diagrams without.
+  auto evaluate_trial = [&](const VectorXd& ww) {
+    PowerDiagram3 d = build_power_diagram_3(targets, ww);
+    R.diagram_seconds += d.seconds;
+    ++R.diagrams;
+    const auto hidden = std::count(d.hidden.begin(), d.hidden.end(), 1);
+    if (hidden > 0) {
+      BallPowerCells c;
+      c.diagram = std::move(d);
+      c.mass = VectorXd::Zero(n);
+      c.empty_cells = static_cast<Index>(hidden);
+      return c;
+    }
+    BallPowerCells c = integrate_ball_cells(targets, ww, std::move(d));
+    R.integration_seconds += c.integration_seconds;
+    return c;
+  };
   VectorXd w;
   BallPowerCells cells;
   if (opt.initial_weights.size() == n) {
@@ -289,10 +338,79 @@ BallOtResult solve_ball_ot(const Points3& targets, const VectorXd& masses,
           R, w, cells, "solve_ball_ot: the start has " + std::to_string(cells.empty_cells) +
                            " empty cells", t_start))
     return R;
-  const detail::NewtonFigures F = detail::damped_newton(nu, w, cells, evaluate, opt, t_start);
-  R.analyze_seconds = F.analyze_seconds;
-  R.factorize_seconds = F.factorize_seconds;
-  detail::fill_result(R, w, cells, F, t_start);
+  // Direct damped Newton; when it stalls (crowded targets: a cluster of nearly coincident
+  // targets that must take a large share of the ball makes the line search fail long before
+  // the cells have grown), mass continuation from where it stopped.
+  SemiDiscreteOtOptions direct = opt;
+  direct.max_step_halvings = std::min(opt.max_step_halvings, kDirectHalvings);
+  detail::NewtonFigures F = detail::damped_newton(nu, w, cells, evaluate_trial, direct, t_start);
+  detail::NewtonFigures total = F;
+  const bool stalled = !F.status.ok && F.status.message.rfind("no admissible", 0) == 0;
+  if (stalled && opt.max_step_halvings > kDirectHalvings) {
+    R.continuation_stages = 0;
+    double factor = kContinuationFactor;
+    int remaining = opt.max_iterations - F.iterations;
+    while (true) {
+      // ν_s ∝ μ^(1−α) ν^α with α = 1 once no cell has to change its mass by more than
+      // `factor`; every ν_s is reached from the current cells by damped Newton.
+      VectorXd log_ratio(n);
+      for (Index i = 0; i < n; ++i) log_ratio[i] = std::log(nu[i] / cells.mass[i]);
+      const double spread = log_ratio.cwiseAbs().maxCoeff();
+      const double alpha = spread > 0 ? std::min(1.0, std::log(factor) / spread) : 1.0;
+      const bool last = alpha >= 1;
+      VectorXd nu_s = nu;
+      if (!last) {
+        for (Index i = 0; i < n; ++i) nu_s[i] = cells.mass[i] * std::exp(alpha * log_ratio[i]);
+        nu_s *= kBallVolume / nu_s.sum();
+      }
+      SemiDiscreteOtOptions so = opt;
+      so.tolerance = last ? opt.tolerance : kStageTolerance;
+      so.max_iterations = last ? std::max(remaining, 1) : std::min(remaining, kStageIterations);
+      so.max_step_halvings = last ? opt.max_step_halvings : kStageHalvings;
+      VectorXd ws = w;
+      BallPowerCells cs = cells;
+      detail::NewtonFigures G = detail::damped_newton(nu_s, ws, cs, evaluate_trial, so, t_start);
+      ++R.continuation_stages;
+      remaining -= G.iterations;
+      total.iterations += G.iterations;
+      total.linear_seconds += G.linear_seconds;
+      total.analyze_seconds += G.analyze_seconds;
+      total.factorize_seconds += G.factorize_seconds;
+      total.factorizations += G.factorizations;
+      total.cg_iterations += G.cg_iterations;
+      total.history.insert(total.history.end(), G.history.begin() + 1, G.history.end());
+      // Any iterate the loop accepted has no empty cells: progress is kept either way.
+      if (G.iterations > 0) {
+        w = std::move(ws);
+        cells = std::move(cs);
+      }
+      if (G.status.ok && last) {
+        total.status = G.status;
+        total.err = G.err;
+        break;
+      }
+      if (G.status.ok) {
+        // Every step taken in full: the next stage may ask for much more.
+        bool full_steps = true;
+        for (std::size_t k = 1; k < G.history.size(); ++k)
+          if (G.history[k].halvings > 0) full_steps = false;
+        if (full_steps) factor = std::min(factor * factor, kMaxContinuationFactor);
+      } else {
+        factor = std::sqrt(factor);
+      }
+      total.err = detail::mass_errors(cells.mass, nu);
+      if (factor < 1.01 || remaining <= 0 || R.continuation_stages >= kMaxStages) {
+        total.status = Status::failure(
+            "mass continuation stopped after " + std::to_string(R.continuation_stages) +
+            " stages (" + (G.status.ok ? std::string("stage limit") : G.status.message) + ")");
+        break;
+      }
+    }
+    R.start += " + mass continuation";
+  }
+  R.analyze_seconds = total.analyze_seconds;
+  R.factorize_seconds = total.factorize_seconds;
+  detail::fill_result(R, w, cells, total, t_start);
   return R;
 }
 

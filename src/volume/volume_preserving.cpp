@@ -510,6 +510,7 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
     ++R.ot_solves;
     R.ot_iterations += ot.iterations;
     R.ot_seconds += ot.seconds;
+    R.ot_continuation_stages += ot.continuation_stages;
     bool ok = ot.status.ok && ot.centroid.rows() == n && ot.centroid.allFinite();
     if (!ot.status.ok && ok && s == 0 && ot.max_relative_error < 1e-2) {
       R.warnings.push_back("OT stopped at max relative mass error " +

@@ -356,6 +356,41 @@ TEST(BallOt, TargetsOnTheSphereAndOutside) {
   EXPECT_LT(std::abs(C.mass.sum() - kBall) / kBall, 1e-12);
 }
 
+TEST(BallOt, CrowdedClusterByMassContinuation) {
+  // A cluster of 300 targets in a ball of radius 1e-3 that must take 60 % of the ball, beside
+  // 700 targets spread through it: the start cells of the cluster are ~1e-7 of what they must
+  // become, so the direct Newton stalls and the mass continuation takes over.
+  std::mt19937 rng(77);
+  const int n_cluster = 300, n_spread = 700, n = n_cluster + n_spread;
+  Points3 y(n, 3);
+  y.topRows(n_cluster) = random_in_ball(n_cluster, 1e-3, rng);
+  y.topRows(n_cluster).rowwise() += Eigen::RowVector3d(0.3, -0.2, 0.1);
+  y.bottomRows(n_spread) = random_in_ball(n_spread, 0.95, rng);
+  std::uniform_real_distribution<double> U(0.5, 1.5);
+  VectorXd nu(n);
+  for (Index i = 0; i < n; ++i) nu[i] = U(rng);
+  nu.head(n_cluster) *= 0.6 / nu.head(n_cluster).sum();
+  nu.tail(n_spread) *= 0.4 / nu.tail(n_spread).sum();
+  SemiDiscreteOtOptions o;
+  o.tolerance = 1e-9;
+  const auto R = solve_ball_ot(y, nu, o);
+  ASSERT_TRUE(R.status.ok) << R.status.message;
+  EXPECT_GT(R.continuation_stages, 0);
+  EXPECT_NE(R.start.find("mass continuation"), std::string::npos) << R.start;
+  // Recomputed at the returned weights.
+  const auto C = compute_ball_power_cells(y, R.weights);
+  EXPECT_EQ(C.empty_cells, 0);
+  const VectorXd target = nu * R.mass_scale;
+  EXPECT_LE(((C.mass - target).cwiseQuotient(target)).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_NEAR(C.mass.head(n_cluster).sum(), 0.6 * kBall, 1e-9 * kBall);
+  EXPECT_LT(std::abs(C.mass.sum() - kBall) / kBall, 1e-12);
+  // Without the continuation (at most 12 halvings) the same problem is not solved.
+  o.max_step_halvings = 12;
+  const auto D = solve_ball_ot(y, nu, o);
+  EXPECT_FALSE(D.status.ok);
+  EXPECT_EQ(D.continuation_stages, 0);
+}
+
 TEST(BallOt, RefusesBadInput) {
   Points3 y(3, 3);
   y << 0.1, 0.2, 0.3, -0.2, 0, 0.1, 0.1, 0.2, 0.3;

@@ -79,7 +79,8 @@ struct BallOtResult {
   int iterations = 0, diagrams = 0;
   double seconds = 0, diagram_seconds = 0, integration_seconds = 0, linear_seconds = 0;
   double analyze_seconds = 0, factorize_seconds = 0;  ///< parts of linear_seconds (CHOLMOD)
-  std::string start;  ///< "voronoi", "scaled voronoi (s = …)" or "given"
+  std::string start;  ///< "voronoi", "scaled voronoi (s = …)" or "given" (+ " + mass continuation")
+  int continuation_stages = 0;  ///< stages of the mass continuation (0 = direct Newton)
   std::vector<OtIteration> history;
 };
 
@@ -90,8 +91,23 @@ struct BallOtResult {
 /// solved. Coincident targets are refused (status failure, invalid_input, naming the pair)
 /// whatever options.coincident says; non-finite coordinates, non-positive masses and wrong
 /// sizes likewise. Options as in the planar
-/// solver (coincident and keep_polygons are ignored). Other failures (status false, best
-/// iterate returned): a singular Newton system, no admissible step, the iteration limit.
+/// solver (coincident and keep_polygons are ignored).
+///
+/// Crowded targets (e.g. the harmonic image of a solid, where a protrusion's vertices are
+/// squeezed into a tiny region yet must receive its large volume): when the direct Newton
+/// finds no admissible step within 12 halvings, the solve goes on by mass continuation from
+/// the cells it reached (masses μ): stages ν_s ∝ μ^(1−α) ν^α, α chosen so that no cell's
+/// wanted mass changes by more than a factor f (f = 4 at first, squared up to 1e8 after a
+/// stage whose Newton steps were all taken in full, square-rooted after one that failed), each
+/// solved by the same damped Newton warm-started from the previous weights to 25 % (the last,
+/// ν itself, to
+/// options.tolerance). Every accepted iterate has non-empty cells, so the cells never
+/// collapse; `continuation_stages` counts the stages, `start` ends in " + mass continuation",
+/// `iterations` and `history` include all stages (errors in a stage's history entries are
+/// against that stage's masses). Options.max_step_halvings ≤ 12 disables the continuation.
+/// Other failures (status false, best iterate returned): a singular Newton system, no
+/// admissible step (direct, or the continuation's factor below 1.01), the iteration limit
+/// (options.max_iterations counts all stages; at most 200 stages).
 BallOtResult solve_ball_ot(const Points3& targets, const VectorXd& masses,
                            const SemiDiscreteOtOptions& options = {});
 

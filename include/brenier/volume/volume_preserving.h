@@ -38,10 +38,13 @@
 //     interior vertex keeps its star's total volume, so the image keeps filling the ball. It is
 //     reported as its own stage, like the surface pipeline's area polish.
 //
-// Crowding: when the OT cannot start or converge from the harmonic image (the sphere map
-// squeezes protrusions by orders of magnitude, so targets nearly coincide), it is retried from
-// targets relaxed by 20, 80, 320 uniform-Laplacian sweeps of F (boundary fixed), as the surface
-// pipeline does; `relaxed_target_sweeps` and a warning say so.
+// Crowding: the sphere map squeezes protrusions by orders of magnitude, so the harmonic image
+// of an ear or a limb is a tight cluster of targets that must receive a large share of the
+// ball. The OT solver handles this by mass continuation (ball_ot.h: from the masses the cells
+// of the image carry towards νᵢ, every stage warm-started, cells never empty;
+// `ot_continuation_stages`). Only when that fails too is the OT retried from targets relaxed
+// by 20, 80, 320 uniform-Laplacian sweeps of F (boundary fixed), as the surface pipeline does;
+// `relaxed_target_sweeps` and a warning say so.
 //
 // logV here is measured against the wanted shares: mean over tets of |log((v_t/Σv)/q_t)|, with
 // its SD; without importance it equals metrics' log_volume_mean (volume_distortion.h).
@@ -111,6 +114,7 @@ struct VolumePreservingResult {
   double ot_cost = 0;      ///< W₂² of that solve
   int ot_iterations = 0, ot_solves = 0;
   int ot_kept_solve = 0;   ///< 0 = the first solve, k = the k-th correction
+  int ot_continuation_stages = 0;  ///< mass-continuation stages over all solves (ball_ot.h)
   double ot_seconds = 0;
   std::string ot_start;
   /// > 0 when the OT could not start or converge from the harmonic image (crowding) and its
