@@ -148,9 +148,14 @@ nlohmann::json area_preserving_report(const SurfaceMesh& mesh, const AreaPreserv
       {"vertices", mesh.num_vertices()},
       {"faces", mesh.num_faces()},
       {"method",
-       "conformal map, semi-discrete OT from the uniform measure on the domain to the conformal "
-       "image points with vertex-area masses (centroids of the power cells), mass correction, "
-       "untangling of folded faces, local area polish"},
+       std::string("conformal map, ") +
+           (r.crowding_rounds > 0
+                ? "crowding rounds (clusters of crowded image points as single OT targets, "
+                  "centroids, harmonic fill of each cluster), "
+                : "") +
+           "semi-discrete OT from the uniform measure on the domain to the image points with "
+           "vertex-area masses (centroids of the power cells), mass correction, untangling of "
+           "folded faces, local area polish"},
       {"conformal", jc},
       {"area_preserving", ja},
       {"conformal_seconds", r.conformal.seconds},
@@ -161,6 +166,8 @@ nlohmann::json area_preserving_report(const SurfaceMesh& mesh, const AreaPreserv
         {"newton_iterations", r.ot_iterations},
         {"solves", r.ot_solves},
         {"merged_targets", r.ot_merged_targets},
+        {"crowding_rounds", r.crowding_rounds},
+        {"crowded_vertices", r.crowded_vertices},
         {"seconds", r.ot_seconds},
         {"start", r.ot_start},
         {"domain_measure", r.domain_measure}}},
@@ -199,6 +206,9 @@ struct ApArgs {
   std::string mesh, output, image, report, importance, target = "auto";
   int corrections = 3, polish = AreaPreservingOptions{}.polish_sweeps;
   bool spread = false;
+  int crowding_rounds = AreaPreservingOptions{}.crowding_rounds;
+  double crowding_length = AreaPreservingOptions{}.crowding_length;
+  int continuation_steps = AreaPreservingOptions{}.continuation_steps;
   double angle_weight = AreaPreservingOptions{}.polish_angle_weight;
 };
 
@@ -236,6 +246,19 @@ CommandAction make_area_preserving(CLI::App& app, const GlobalOptions& global) {
                 "Crowding-robust first stage: OT from the input-area measure on the conformal "
                 "image to uniform samples, before the classic step (slower; for conformal "
                 "images crowded beyond what the classic step can start from)");
+  cmd->add_option("--crowding-rounds", a->crowding_rounds,
+                  "Rounds of the crowding route (cluster OT + harmonic fill) at most (0 = off)")
+      ->check(CLI::Range(0, 1000))
+      ->capture_default_str();
+  cmd->add_option("--crowding-length", a->crowding_length,
+                  "Image edges shorter than this fraction of the mean vertex spacing count as "
+                  "crowded")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  cmd->add_option("--continuation-steps", a->continuation_steps,
+                  "Mass-continuation steps after the crowding rounds (0 = off)")
+      ->check(CLI::Range(0, 1000))
+      ->capture_default_str();
   return [a, &global]() {
     const SurfaceMesh mesh = read_surface_mesh(a->mesh);
     AreaPreservingOptions opt;
@@ -243,6 +266,9 @@ CommandAction make_area_preserving(CLI::App& app, const GlobalOptions& global) {
     opt.mass_corrections = a->corrections;
     opt.polish_sweeps = a->polish;
     opt.spread = a->spread;
+    opt.crowding_rounds = a->crowding_rounds;
+    opt.crowding_length = a->crowding_length;
+    opt.continuation_steps = a->continuation_steps;
     opt.polish_angle_weight = a->angle_weight;
     if (!a->importance.empty()) opt.face_importance = importance_weights(a->importance, mesh);
     const ConformalTopology topo = conformal_topology(mesh);

@@ -10,9 +10,11 @@
 #include <limits>
 #include <map>
 #include <numbers>
+#include <iomanip>
 #include <sstream>
 
 #include <Eigen/Dense>
+#include <Eigen/SparseCholesky>
 
 #include "brenier/core/error.h"
 #include "brenier/core/timing.h"
@@ -49,6 +51,7 @@ struct Work {
   std::vector<std::array<Index, 2>> loop_nbrs; // previous / next vertex on its loop
   std::vector<Vector2d> center;                // per loop
   std::vector<double> radius;
+  std::vector<bool> outer;                     // per loop: the outer circle
   std::vector<bool> forced;                    // faces with all three corners on one inner loop
   std::vector<Eigen::Matrix2d> shape_inverse;  // per face: inverse of the input edge matrix
 
@@ -413,6 +416,196 @@ PolishStats polish(Work& w, const VectorXd& q, int max_sweeps, double tolerance,
   return st;
 }
 
+/// Crowding clusters: vertices joined by image edges shorter than `delta` or sharing one
+/// position exactly (union–find). cluster[i] ∈ [0, count); `crowded` = vertices in clusters
+/// of two or more.
+struct Clusters {
+  std::vector<Index> of;  // cluster per vertex
+  Index count = 0;
+  Index crowded = 0;
+  std::vector<Index> size;
+};
+
+Clusters crowd_clusters(const Work& w, double delta, Index min_size = 1) {
+  const Index n = w.X.rows();
+  std::vector<Index> parent(n);
+  for (Index i = 0; i < n; ++i) parent[i] = i;
+  auto find = [&](Index i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  auto unite = [&](Index a, Index b) {
+    a = find(a), b = find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  };
+  for (Index v = 0; v < n; ++v)
+    for (Index u : w.nbrs[v])
+      if (u > v && !((w.X.row(u) - w.X.row(v)).norm() >= delta)) unite(u, v);
+  std::map<std::array<double, 3>, Index> seen;
+  for (Index i = 0; i < n; ++i) {
+    auto [it, fresh] = seen.emplace(std::array<double, 3>{w.X(i, 0), w.X(i, 1), w.X(i, 2)}, i);
+    if (!fresh) unite(i, it->second);
+  }
+  // clusters smaller than min_size (a few short input edges, not crowding) are split
+  // again, except for points at one exact position
+  if (min_size > 2) {
+    std::vector<Index> size(n, 0);
+    for (Index i = 0; i < n; ++i) ++size[find(i)];
+    std::vector<Index> root(n);
+    for (Index i = 0; i < n; ++i) root[i] = find(i);
+    std::map<std::array<double, 3>, Index> exact;
+    for (Index i = 0; i < n; ++i) {
+      if (size[root[i]] >= min_size) continue;
+      auto [it, fresh] =
+          exact.emplace(std::array<double, 3>{w.X(i, 0), w.X(i, 1), w.X(i, 2)}, i);
+      parent[i] = fresh ? i : it->second;
+    }
+    for (Index i = 0; i < n; ++i)
+      if (size[root[i]] >= min_size) parent[i] = root[i];
+  }
+  Clusters c;
+  c.of.assign(n, -1);
+  std::vector<Index> id(n, -1);
+  for (Index i = 0; i < n; ++i) {
+    const Index r = find(i);
+    if (id[r] < 0) id[r] = c.count++, c.size.push_back(0);
+    c.of[i] = id[r];
+    ++c.size[id[r]];
+  }
+  for (Index i = 0; i < n; ++i)
+    if (c.size[c.of[i]] > 1) ++c.crowded;
+  return c;
+}
+
+/// Re-embeds the vertices with is_free set: boundary vertices among them are spread along
+/// their circle between their fixed loop neighbours (by input edge length), the others are
+/// placed by the uniform-Laplacian (Tutte) harmonic extension of the fixed vertices (sphere:
+/// in R³, then projected onto S²). A free component without a fixed neighbour stays.
+void harmonic_fill(Work& w, const Points3& V, std::vector<char> is_free) {
+  const Index n = w.X.rows();
+  if (!w.sphere) {
+    for (std::size_t l = 0; l < w.center.size(); ++l) {
+      // the loop's vertices in order
+      std::vector<Index> loop;
+      Index start = -1;
+      for (Index v = 0; v < n; ++v)
+        if (w.loop[v] == static_cast<int>(l)) {
+          start = v;
+          if (!is_free[v]) break;
+        }
+      if (start < 0) continue;
+      for (Index v = start;;) {
+        loop.push_back(v);
+        v = w.loop_nbrs[v][1];
+        if (v == start || v < 0 || loop.size() > static_cast<std::size_t>(n)) break;
+      }
+      const std::size_t k = loop.size();
+      const Vector2d c = w.center[l];
+      const double rad = w.radius[l];
+      auto angle = [&](Index v) { return std::atan2(w.X(v, 1) - c.y(), w.X(v, 0) - c.x()); };
+      auto len = [&](Index a, Index b) { return (V.row(a) - V.row(b)).norm(); };
+      const bool all_free = is_free[loop[0]] != 0;
+      // runs of free vertices between fixed ones (or the whole loop, starting at loop[0])
+      std::size_t i = 0;
+      while (i < k) {
+        if (!all_free && !is_free[loop[i]]) {
+          ++i;
+          continue;
+        }
+        const std::size_t a = all_free ? 0 : i - 1;  // fixed vertex before the run (index)
+        std::size_t b = all_free ? 0 : i;
+        if (!all_free)
+          while (is_free[loop[b % k]]) ++b;
+        const std::size_t end = all_free ? k : b;  // run = (a, end) exclusive, end mod k fixed
+        double total = 0;
+        for (std::size_t j = a; j < end; ++j) total += len(loop[j % k], loop[(j + 1) % k]);
+        // outer loop counter-clockwise, inner loops clockwise (surface on the left)
+        const double dir = w.outer[l] ? 1.0 : -1.0;
+        const double t0 = angle(loop[a % k]);
+        double span = 2 * std::numbers::pi;
+        if (!all_free) {
+          span = dir * (angle(loop[end % k]) - t0);
+          while (span <= 0) span += 2 * std::numbers::pi;
+          while (span > 2 * std::numbers::pi) span -= 2 * std::numbers::pi;
+        }
+        span *= dir;
+        double acc = 0;
+        for (std::size_t j = a + 1; j < end; ++j) {
+          acc += len(loop[(j - 1) % k], loop[j % k]);
+          const double t = t0 + span * (total > 0 ? acc / total : double(j - a) / (end - a));
+          const Index v = loop[j % k];
+          w.X.row(v) << c.x() + rad * std::cos(t), c.y() + rad * std::sin(t), 0;
+          is_free[v] = 0;
+        }
+        if (all_free) is_free[loop[0]] = 0;
+        i = end;
+      }
+    }
+  }
+  // one connected free component at a time; on the sphere in the stereographic chart from
+  // the point opposite its ring's centre (caps beyond a hemisphere stay fold-free there)
+  std::vector<Index> comp(n, -1);
+  for (Index s = 0; s < n; ++s) {
+    if (!is_free[s] || comp[s] >= 0 || w.nbrs[s].empty()) continue;
+    std::vector<Index> verts{s}, ring;
+    comp[s] = s;
+    std::vector<char> in_ring;
+    for (std::size_t h = 0; h < verts.size(); ++h)
+      for (Index u : w.nbrs[verts[h]]) {
+        if (is_free[u] && comp[u] < 0) comp[u] = s, verts.push_back(u);
+        else if (!is_free[u]) ring.push_back(u);
+      }
+    if (ring.empty()) continue;  // nothing to extend from
+    std::sort(ring.begin(), ring.end());
+    ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
+    Vector3d c = Vector3d::Zero();
+    for (Index u : ring) c += w.X.row(u).transpose();
+    if (w.sphere) {
+      if (!(c.norm() > 0)) c = w.X.row(ring[0]).transpose();
+      c.normalize();
+    }
+    const Vector3d e1 = w.sphere ? Vector3d(c.unitOrthogonal()) : Vector3d(1, 0, 0);
+    const Vector3d e2 = w.sphere ? Vector3d(c.cross(e1)) : Vector3d(0, 1, 0);
+    auto chart = [&](Index u) -> Eigen::Vector2d {
+      const Vector3d x = w.X.row(u).transpose();
+      if (!w.sphere) return Eigen::Vector2d(x.x(), x.y());
+      const double d = 1 + x.dot(c);  // projection from −c onto the plane at c
+      const double k = d > 1e-12 ? 2 / d : 2e12;
+      return Eigen::Vector2d(k * x.dot(e1), k * x.dot(e2));
+    };
+    std::map<Index, Index> idx;
+    for (Index v : verts) idx.emplace(v, static_cast<Index>(idx.size()));
+    const Index nf = static_cast<Index>(verts.size());
+    std::vector<Triplet> T;
+    Eigen::MatrixXd b = Eigen::MatrixXd::Zero(nf, 2);
+    for (Index v : verts) {
+      const Index i = idx[v];
+      T.emplace_back(i, i, static_cast<double>(w.nbrs[v].size()));
+      for (Index u : w.nbrs[v]) {
+        if (is_free[u]) T.emplace_back(i, idx[u], -1.0);
+        else b.row(i) += chart(u).transpose();
+      }
+    }
+    SparseMatrix L(nf, nf);
+    L.setFromTriplets(T.begin(), T.end());
+    Eigen::SimplicialLDLT<SparseMatrix> ldlt(L);
+    if (ldlt.info() != Eigen::Success) continue;
+    const Eigen::MatrixXd x = ldlt.solve(b);
+    if (!x.allFinite()) continue;
+    for (Index v : verts) {
+      const Eigen::Vector2d z = x.row(idx[v]).transpose();
+      if (w.sphere) {
+        // inverse of the chart: the sphere point whose projection from −c is z
+        const double r2 = z.squaredNorm() / 4;
+        const Vector3d p = ((1 - r2) * c + z.x() * e1 + z.y() * e2) / (1 + r2);
+        w.X.row(v) = p.normalized().transpose();
+      } else {
+        w.X.row(v) << z.x(), z.y(), 0;
+      }
+    }
+  }
+}
+
 /// Circle domain: inner circles far smaller than their natural radius (circumference = the
 /// loop's input length scaled by √(|Ω| / input area)) are enlarged to it, keeping their
 /// centre, as far as the outer circle and the other holes leave room (90 % of the gap).
@@ -540,6 +733,7 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
       const ImageCircle& c = R.loops[l];
       w.center.push_back(c.center);
       w.radius.push_back(c.radius);
+      w.outer.push_back(c.outer);
       const std::size_t k = c.vertices.size();
       for (std::size_t i = 0; i < k; ++i) {
         const Index v = c.vertices[i];
@@ -555,6 +749,31 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
   }
   R.forced_inversions = static_cast<Index>(std::count(w.forced.begin(), w.forced.end(), true));
   R.stages.push_back({"conformal", log_area_mean(w, q), w.folded(), 0, 0, elapsed_seconds(tc)});
+  if (R.enlarged_holes > 0) {
+    // An enlarged circle covers part of the conformal image: its loop is spread along the
+    // new circle and the vertices it covers are placed by the harmonic extension, so that
+    // the image (the OT domain of the circle domain) leaves the enlarged hole empty.
+    std::vector<char> free(n, 0);
+    for (std::size_t l = 0; l < R.loops.size(); ++l) {
+      if (R.loops[l].outer || !(R.loops[l].radius > C.loops[l].radius)) continue;
+      for (Index v : R.loops[l].vertices) free[v] = 1;
+      for (Index v = 0; v < n; ++v)
+        if (w.loop[v] < 0 && (Vector2d(w.X(v, 0), w.X(v, 1)) - R.loops[l].center).norm() <
+                                 R.loops[l].radius)
+          free[v] = 1;
+    }
+    const auto th = Clock::now();
+    const Points3 before = w.X;
+    const Index folded_before = w.folded();
+    harmonic_fill(w, mesh.V, free);
+    if (w.folded() > folded_before) {
+      // kept only when it folds nothing (the covered vertices then follow the OT instead)
+      R.warnings.push_back("hole fill folded " + std::to_string(w.folded() - folded_before) +
+                           " faces; not used");
+      w.X = before;
+    }
+    R.stages.push_back({"hole fill", log_area_mean(w, q), w.folded(), 0, 0, elapsed_seconds(th)});
+  }
 
   // --- crowding-robust spread: OT from the wanted measure on the image to uniform samples
   Points3 X_spread;
@@ -618,16 +837,175 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
   }
   const bool spread_ok = X_spread.rows() == n;
 
-  PlanarDomain domain = PlanarDomain::disk();
-  if (target == ConformalTarget::CircleDomain) {
+  // The OT source domain: the unit disk, or the positively oriented faces of the current
+  // planar image (circle domain, density 1).
+  auto make_domain = [&]() {
+    if (target != ConformalTarget::CircleDomain) return PlanarDomain::disk();
     std::vector<Index> keep;
     const VectorXd a = signed_face_areas(Points2(w.X.leftCols<2>()), F);
     for (Index f = 0; f < m; ++f)
       if (a[f] > 0) keep.push_back(f);
     Triangles DF(static_cast<Index>(keep.size()), 3);
     for (std::size_t i = 0; i < keep.size(); ++i) DF.row(i) = F.row(keep[i]);
-    domain = PlanarDomain::triangulated(Points2(w.X.leftCols<2>()), DF);
+    return PlanarDomain::triangulated(Points2(w.X.leftCols<2>()), DF);
+  };
+
+  // --- crowding rounds: clusters of image points closer than double precision can resolve
+  // (edges shorter than crowding_length × the mean spacing) become one OT target each, with
+  // their summed mass; every vertex moves to its cell's centroid and the vertices of each
+  // cluster are spread over the cluster's (now large) cell by the harmonic extension of the
+  // ring around it. Each round resolves another stretch of a crowded limb.
+  if (!spread_ok && options.crowding_rounds > 0) {
+    const double spacing = std::sqrt((sphere ? 4.0 : 1.0) * std::numbers::pi / std::max<Index>(1, n));
+    const double delta = options.crowding_length * spacing;
+    VectorXd qv = VectorXd::Zero(n);
+    for (Index f = 0; f < m; ++f)
+      for (int k = 0; k < 3; ++k) qv[F(f, k)] += q[f] / 3;
+    for (Index i = 0; i < n; ++i)
+      if (!(qv[i] > 0)) qv[i] = 1e-300;
+    SemiDiscreteOtOptions ro = options.ot;
+    ro.coincident = CoincidentTargets::Refuse;
+    ro.tolerance = std::max(ro.tolerance, options.crowding_ot_tolerance);
+    for (int round = 0; round < options.crowding_rounds; ++round) {
+      const auto tr = Clock::now();
+      const Clusters cl = crowd_clusters(w, delta, 4);
+      if (round == 0) R.crowded_vertices = cl.crowded;
+      // a few short edges left (short input edges, not crowding): the classic step takes
+      // them; further rounds would only blur the map (each is a full centroid step)
+      if (cl.crowded == 0 ||
+          (round > 0 && cl.crowded <= std::max<Index>(8, static_cast<Index>(
+                                                             options.crowding_stop_fraction * n))))
+        break;
+      Points3 Y = Points3::Zero(cl.count, 3);
+      VectorXd mu = VectorXd::Zero(cl.count);
+      for (Index i = 0; i < n; ++i) Y.row(cl.of[i]) += w.X.row(i), mu[cl.of[i]] += qv[i];
+      for (Index c = 0; c < cl.count; ++c) {
+        Y.row(c) /= static_cast<double>(cl.size[c]);
+        if (sphere) Y.row(c).normalize();
+      }
+      Points3 cent(cl.count, 3);
+      bool ok = false;
+      std::string why;
+      double err = 0;
+      int iters = 0;
+      if (sphere) {
+        const SphericalOtResult ot = solve_spherical_ot(Y, mu, ro);
+        ok = ot.status.ok, why = ot.status.message, err = ot.max_relative_error;
+        iters = ot.iterations, R.ot_seconds += ot.seconds;
+        cent = ot.centroid;
+      } else {
+        const SemiDiscreteOtResult ot =
+            solve_semi_discrete_ot(make_domain(), Points2(Y.leftCols<2>()), mu, ro);
+        ok = ot.status.ok, why = ot.status.message, err = ot.max_relative_error;
+        iters = ot.iterations, R.ot_seconds += ot.seconds;
+        if (ot.centroid.rows() == cl.count) {
+          cent.leftCols<2>() = ot.centroid;
+          cent.col(2).setZero();
+        } else {
+          cent.resize(0, 3);
+        }
+      }
+      ++R.ot_solves;
+      R.ot_iterations += iters;
+      if (cent.rows() != cl.count || !cent.allFinite() || !(err < 1)) {
+        R.warnings.push_back("crowding round " + std::to_string(round + 1) +
+                             " stopped: OT failed: " + why);
+        break;
+      }
+      for (Index i = 0; i < n; ++i) {
+        w.X.row(i) = cent.row(cl.of[i]);
+        w.project(i);
+      }
+      std::vector<char> free(n, 0);
+      for (Index i = 0; i < n; ++i) free[i] = cl.size[cl.of[i]] > 1;
+      harmonic_fill(w, mesh.V, free);
+      if (w.folded() > 0)
+        R.untangle_moves += untangle(w, options.untangle_rounds, options.untangle_max_rings);
+      R.crowding_rounds = round + 1;
+      R.stages.push_back({"crowding round " + std::to_string(round + 1) + " (" +
+                              std::to_string(cl.crowded) + " crowded vertices in " +
+                              std::to_string(cl.count - (n - cl.crowded)) + " clusters)",
+                          log_area_mean(w, q), w.folded(), err, iters, elapsed_seconds(tr)});
+    }
+    // Mass continuation with moving targets: OT to the current image points with masses
+    // α^(1−s) ν^s (α the image's own vertex areas, s as large as keeps every ratio to α
+    // within continuation_ratio), every vertex moved to its cell's centroid, repeated with
+    // the new points until s = 1 and logA stops improving. Each solve starts near its
+    // solution, and no cell is ever asked to grow by more than the ratio at once.
+    if (R.crowding_rounds > 0) {
+      double last = kInf;
+      int full = 0;
+      for (int step = 0; step < options.continuation_steps; ++step) {
+        const auto tk = Clock::now();
+        const VectorXd alpha = image_vertex_areas(w, 1.0);
+        double worst = 0;
+        for (Index i = 0; i < n; ++i)
+          if (alpha[i] > 0) worst = std::max(worst, std::abs(std::log(qv[i] / alpha[i])));
+        const double t =
+            worst > 0 ? std::min(1.0, std::log(options.continuation_ratio) / worst) : 1.0;
+        const Clusters cl = crowd_clusters(w, 0.0);  // exact duplicates only
+        Points3 Y = Points3::Zero(cl.count, 3);
+        VectorXd mu = VectorXd::Zero(cl.count);
+        for (Index i = 0; i < n; ++i) {
+          Y.row(cl.of[i]) = w.X.row(i);
+          mu[cl.of[i]] += alpha[i] > 0 ? std::pow(alpha[i], 1 - t) * std::pow(qv[i], t) : qv[i];
+        }
+        Points3 cent(cl.count, 3);
+        std::string why;
+        double err = 0;
+        int iters = 0;
+        if (sphere) {
+          const SphericalOtResult ot = solve_spherical_ot(Y, mu, ro);
+          why = ot.status.message, err = ot.max_relative_error;
+          iters = ot.iterations, R.ot_seconds += ot.seconds;
+          cent = ot.centroid;
+        } else {
+          const SemiDiscreteOtResult ot =
+              solve_semi_discrete_ot(make_domain(), Points2(Y.leftCols<2>()), mu, ro);
+          why = ot.status.message, err = ot.max_relative_error;
+          iters = ot.iterations, R.ot_seconds += ot.seconds;
+          if (ot.centroid.rows() == cl.count) {
+            cent.leftCols<2>() = ot.centroid;
+            cent.col(2).setZero();
+          } else {
+            cent.resize(0, 3);
+          }
+        }
+        ++R.ot_solves;
+        R.ot_iterations += iters;
+        if (cent.rows() != cl.count || !cent.allFinite() || !(err < 1)) {
+          R.warnings.push_back("mass continuation step " + std::to_string(step + 1) +
+                               " stopped: OT failed: " + why);
+          break;
+        }
+        const Points3 keep = w.X;
+        for (Index i = 0; i < n; ++i) {
+          w.X.row(i) = cent.row(cl.of[i]);
+          w.project(i);
+        }
+        if (w.folded() > 0)
+          R.untangle_moves += untangle(w, options.untangle_rounds, options.untangle_max_rings);
+        const double la = log_area_mean(w, q);
+        std::ostringstream name;
+        name << "mass continuation " << step + 1 << " (s = " << std::setprecision(3) << t << ")";
+        R.stages.push_back({name.str(), la, w.folded(), err, iters, elapsed_seconds(tk)});
+        if (t >= 1) {
+          if (!(la < last * (1 - options.continuation_tolerance)) && ++full >= 2) {
+            if (la > last) w.X = keep;
+            break;
+          }
+        }
+        last = std::min(last, la);
+      }
+    }
+    if (R.crowding_rounds > 0)
+      R.warnings.push_back(std::to_string(R.crowded_vertices) +
+                           " conformal image points crowded beyond double precision; " +
+                           std::to_string(R.crowding_rounds) +
+                           " crowding rounds (cluster OT + harmonic fill) spread them");
   }
+
+  const PlanarDomain domain = make_domain();
   R.domain_measure = sphere ? 4 * std::numbers::pi : domain.measure();
 
   VectorXd nu0 = VectorXd::Zero(n);

@@ -112,6 +112,37 @@ TEST(AreaPreserving, SphereOfAnEllipsoid) {
   for (Index i = 0; i < r.image.rows(); ++i) EXPECT_NEAR(r.image.row(i).norm(), 1.0, 1e-12);
 }
 
+/// A UV sphere stretched into an ellipsoid 12× longer than wide: its conformal sphere map
+/// crowds each end into a speck (image areas below 1e-10 of their share), the case the
+/// crowding rounds are for.
+SurfaceMesh long_ellipsoid() {
+  SurfaceMesh m = make_uv_sphere({.slices = 12, .stacks = 90});
+  for (Index i = 0; i < m.num_vertices(); ++i) m.V(i, 2) *= 12;
+  return m;
+}
+
+TEST(AreaPreserving, CrowdedLongEllipsoidFromWrittenFile) {
+  const SurfaceMesh mesh = long_ellipsoid();
+  const AreaPreservingResult r = area_preserving_map(mesh);
+  ASSERT_EQ(r.target, ConformalTarget::Sphere);
+  const AreaCheck conformal = check_areas(mesh.V, r.conformal.image, mesh.F, true);
+  EXPECT_GT(conformal.log_area_mean, 5.0);  // crowded far beyond what the classic step starts from
+  EXPECT_GT(r.crowded_vertices, 50);
+  EXPECT_GT(r.crowding_rounds, 0);
+  EXPECT_LE(r.ot_max_relative_error, 1e-6);
+  TempDir dir;
+  SurfaceMesh img;
+  img.V = r.image;
+  img.F = mesh.F;
+  write_surface_mesh(dir / "image.obj", img);
+  const SurfaceMesh back = read_surface_mesh(dir / "image.obj");
+  ASSERT_EQ(back.num_vertices(), mesh.num_vertices());
+  for (Index i = 0; i < back.num_vertices(); ++i) ASSERT_NEAR(back.V.row(i).norm(), 1.0, 1e-9);
+  const AreaCheck c = check_areas(mesh.V, back.V, back.F, true);
+  EXPECT_EQ(c.flips, 0);
+  EXPECT_LT(c.log_area_mean, 0.02) << "conformal " << conformal.log_area_mean;
+}
+
 TEST(AreaPreserving, CircleDomainOfAWarpedAnnulus) {
   SurfaceMesh mesh = make_annulus({.inner_radius = 0.3, .outer_radius = 1.0, .layers = 6});
   for (Index i = 0; i < mesh.num_vertices(); ++i) mesh.V(i, 2) = 0.5 * mesh.V(i, 0) * mesh.V(i, 0);

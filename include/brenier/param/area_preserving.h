@@ -16,6 +16,17 @@
 //     squares affine fit outside it), boundary vertices then onto their circle, sphere
 //     vertices onto S². Crowding stays in the source as tiny faces of huge density, so the
 //     OT starts and converges where the φ(vᵢ) coincide or nearly so;
+//  2b. crowding rounds (automatic, `crowding_rounds`; when the spread is off): where the
+//     conformal image crowds beyond what doubles and the OT resolve (image edges shorter
+//     than `crowding_length` × the mean spacing √(|Ω|/n): camel's legs, long thin limbs),
+//     each cluster of such points becomes one OT target carrying its summed mass, every
+//     vertex moves to its cell's centroid, and the vertices of each cluster are spread over
+//     the cluster's (now large) cell by the uniform-Laplacian (Tutte) extension of the ring
+//     of resolved vertices around it (sphere: in the stereographic chart from the point
+//     opposite the ring's centre; inner-circle vertices along their circle by input edge
+//     length), then untangled. A round resolves the next stretch of a crowded limb; the
+//     rounds stop when (almost) no crowded edge is left, and the classic step starts from
+//     their image instead of φ (`crowding_rounds`, `crowded_vertices`, a warning);
 //  3. classic step: targets Σ νᵢ δ_{xᵢ} at the spread image points xᵢ (without the spread:
 //     the conformal points φ(vᵢ)), νᵢ = Σ_{f ∋ i} q_f / 3 · |Ω|; semi-discrete OT from the
 //     uniform measure on Ω (disk: exact arcs; circle domain: the current image
@@ -41,7 +52,9 @@
 // Circle domain: an inner circle crowded far below its natural size (a boundary of long
 // input length on a circle of tiny radius, ChineseDragon's inner hole) cannot take its
 // boundary faces' share of the area; it is enlarged (same centre) and reported
-// (`enlarged_holes`, `loops`, a warning).
+// (`enlarged_holes`, `loops`, a warning); its loop is spread along the new circle and the
+// image vertices the enlarged disk covers are re-placed by the harmonic extension ("hole
+// fill" stage), so that the OT domain (the image triangulation) leaves the hole empty.
 // Without the spread stage, or when it fails (conformal crowding): targets that coincide in double
 // precision are merged for the OT (each copy keeps its own mass share) and separated again
 // by the untangling; when the OT cannot start or converge from the conformal points (empty
@@ -102,6 +115,27 @@ struct AreaPreservingOptions {
   /// iterate with the lowest logA is kept. (Measured: the centroid step blurs the spread
   /// image, so it is off by default; it still runs when the spread fails.)
   bool classic_after_spread = false;
+  /// Crowding rounds (at most this many; 0 = off): run when image edges are shorter than
+  /// crowding_length × the mean vertex spacing √(|Ω|/n), i.e. where the conformal image
+  /// crowds beyond what the OT can resolve. Each round merges such clusters into one OT
+  /// target with their summed mass, moves every vertex to its cell's centroid and spreads
+  /// each cluster's vertices over its cell by the harmonic (Tutte) extension of the ring
+  /// around it (inner-circle vertices along their circle); the next round resolves the next
+  /// stretch of a crowded limb. The classic step then starts from the result.
+  int crowding_rounds = 40;
+  double crowding_length = 0.01;
+  /// The rounds stop once no more than this fraction of the vertices (or 8) is crowded.
+  double crowding_stop_fraction = 0.002;
+  /// OT tolerance of the crowding rounds (intermediate maps; the classic step after them
+  /// solves to `ot.tolerance`).
+  double crowding_ot_tolerance = 1e-3;
+  /// After the crowding rounds: OT steps to the current image points with masses
+  /// α^(1−s) ν^s (α the image's vertex areas, ν the wanted ones, s the largest that keeps
+  /// every ratio ν_k/α within continuation_ratio), vertices moved to the centroids, until
+  /// s = 1 and logA improves by less than continuation_tolerance (relative).
+  int continuation_steps = 0;
+  double continuation_ratio = 4.0;
+  double continuation_tolerance = 0.02;
   /// Circle domain: an inner circle whose conformal radius is below this fraction of its
   /// natural radius (circumference = the loop's input length at the scale of the domain)
   /// is enlarged to the natural radius (as far as the other circles leave room): a
@@ -167,6 +201,10 @@ struct AreaPreservingResult {
   /// crowded inner circle excepted; disk: the unit circle; sphere: empty).
   std::vector<ImageCircle> loops;
   Index enlarged_holes = 0;
+  /// Crowding rounds run (0: the conformal image was resolvable) and the conformal image
+  /// points found crowded in the first.
+  int crowding_rounds = 0;
+  Index crowded_vertices = 0;
   /// > 0 when the OT could not start from the conformal image points (crowding) and its
   /// targets were relaxed by this many uniform-Laplacian sweeps (a warning says so).
   int relaxed_target_sweeps = 0;
