@@ -855,8 +855,10 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
   // their summed mass; every vertex moves to its cell's centroid and the vertices of each
   // cluster are spread over the cluster's (now large) cell by the harmonic extension of the
   // ring around it. Each round resolves another stretch of a crowded limb.
-  if (!spread_ok && options.crowding_rounds > 0) {
-    const double spacing = std::sqrt((sphere ? 4.0 : 1.0) * std::numbers::pi / std::max<Index>(1, n));
+  const double spacing =
+      std::sqrt((sphere ? 4.0 : 1.0) * std::numbers::pi / std::max<Index>(1, n));
+  if (!spread_ok && options.crowding_rounds > 0 &&
+      crowd_clusters(w, options.crowding_trigger_length * spacing, 4).crowded > 0) {
     const double delta = options.crowding_length * spacing;
     VectorXd qv = VectorXd::Zero(n);
     for (Index f = 0; f < m; ++f)
@@ -866,6 +868,32 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
     SemiDiscreteOtOptions ro = options.ot;
     ro.coincident = CoincidentTargets::Refuse;
     ro.tolerance = std::max(ro.tolerance, options.crowding_ot_tolerance);
+    // OT from the domain's uniform measure to targets Y with masses mu: the cells' centroids
+    // (as rows of Points3, z = 0 in the plane), or no rows where the solve gave none.
+    auto centroids_of = [&](const Points3& Y, const VectorXd& mu, std::string& why,
+                            double& err, int& iters) {
+      Points3 cent(Y.rows(), 3);
+      if (sphere) {
+        const SphericalOtResult ot = solve_spherical_ot(Y, mu, ro);
+        why = ot.status.message, err = ot.max_relative_error;
+        iters = ot.iterations, R.ot_seconds += ot.seconds;
+        cent = ot.centroid;
+      } else {
+        const SemiDiscreteOtResult ot =
+            solve_semi_discrete_ot(make_domain(), Points2(Y.leftCols<2>()), mu, ro);
+        why = ot.status.message, err = ot.max_relative_error;
+        iters = ot.iterations, R.ot_seconds += ot.seconds;
+        if (ot.centroid.rows() == Y.rows()) {
+          cent.leftCols<2>() = ot.centroid;
+          cent.col(2).setZero();
+        } else {
+          cent.resize(0, 3);
+        }
+      }
+      ++R.ot_solves;
+      R.ot_iterations += iters;
+      return cent;
+    };
     for (int round = 0; round < options.crowding_rounds; ++round) {
       const auto tr = Clock::now();
       const Clusters cl = crowd_clusters(w, delta, 4);
@@ -883,30 +911,10 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
         Y.row(c) /= static_cast<double>(cl.size[c]);
         if (sphere) Y.row(c).normalize();
       }
-      Points3 cent(cl.count, 3);
-      bool ok = false;
       std::string why;
       double err = 0;
       int iters = 0;
-      if (sphere) {
-        const SphericalOtResult ot = solve_spherical_ot(Y, mu, ro);
-        ok = ot.status.ok, why = ot.status.message, err = ot.max_relative_error;
-        iters = ot.iterations, R.ot_seconds += ot.seconds;
-        cent = ot.centroid;
-      } else {
-        const SemiDiscreteOtResult ot =
-            solve_semi_discrete_ot(make_domain(), Points2(Y.leftCols<2>()), mu, ro);
-        ok = ot.status.ok, why = ot.status.message, err = ot.max_relative_error;
-        iters = ot.iterations, R.ot_seconds += ot.seconds;
-        if (ot.centroid.rows() == cl.count) {
-          cent.leftCols<2>() = ot.centroid;
-          cent.col(2).setZero();
-        } else {
-          cent.resize(0, 3);
-        }
-      }
-      ++R.ot_solves;
-      R.ot_iterations += iters;
+      const Points3 cent = centroids_of(Y, mu, why, err, iters);
       if (cent.rows() != cl.count || !cent.allFinite() || !(err < 1)) {
         R.warnings.push_back("crowding round " + std::to_string(round + 1) +
                              " stopped: OT failed: " + why);
@@ -950,29 +958,10 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
           Y.row(cl.of[i]) = w.X.row(i);
           mu[cl.of[i]] += alpha[i] > 0 ? std::pow(alpha[i], 1 - t) * std::pow(qv[i], t) : qv[i];
         }
-        Points3 cent(cl.count, 3);
         std::string why;
         double err = 0;
         int iters = 0;
-        if (sphere) {
-          const SphericalOtResult ot = solve_spherical_ot(Y, mu, ro);
-          why = ot.status.message, err = ot.max_relative_error;
-          iters = ot.iterations, R.ot_seconds += ot.seconds;
-          cent = ot.centroid;
-        } else {
-          const SemiDiscreteOtResult ot =
-              solve_semi_discrete_ot(make_domain(), Points2(Y.leftCols<2>()), mu, ro);
-          why = ot.status.message, err = ot.max_relative_error;
-          iters = ot.iterations, R.ot_seconds += ot.seconds;
-          if (ot.centroid.rows() == cl.count) {
-            cent.leftCols<2>() = ot.centroid;
-            cent.col(2).setZero();
-          } else {
-            cent.resize(0, 3);
-          }
-        }
-        ++R.ot_solves;
-        R.ot_iterations += iters;
+        const Points3 cent = centroids_of(Y, mu, why, err, iters);
         if (cent.rows() != cl.count || !cent.allFinite() || !(err < 1)) {
           R.warnings.push_back("mass continuation step " + std::to_string(step + 1) +
                                " stopped: OT failed: " + why);

@@ -124,6 +124,11 @@ struct AreaPreservingOptions {
   /// stretch of a crowded limb. The classic step then starts from the result.
   int crowding_rounds = 40;
   double crowding_length = 0.01;
+  /// The rounds run only where some cluster of at least 4 image points has edges shorter
+  /// than crowding_trigger_length × the spacing (crowding the classic OT cannot resolve:
+  /// camel, long limbs). Moderately crowded disks (mannequin-devil: edges down to ~1e-3 of
+  /// the spacing) measured better with the classic step alone (logA 0.0185 vs 0.035).
+  double crowding_trigger_length = 1e-6;
   /// The rounds stop once no more than this fraction of the vertices (or 8) is crowded.
   double crowding_stop_fraction = 0.002;
   /// OT tolerance of the crowding rounds (intermediate maps; the classic step after them
