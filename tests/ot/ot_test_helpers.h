@@ -136,6 +136,17 @@ inline GridCells grid_cells(const Points2& y, const VectorXd& w, const Vector2d&
   return G;
 }
 
+/// n points uniform on the unit sphere (normalized Gaussian vectors).
+inline Points3 random_on_sphere(int n, std::mt19937& rng) {
+  std::normal_distribution<double> N(0, 1);
+  Points3 P(n, 3);
+  for (int i = 0; i < n; ++i) {
+    Eigen::Vector3d v(N(rng), N(rng), N(rng));
+    P.row(i) = v.normalized().transpose();
+  }
+  return P;
+}
+
 inline Points2 random_points(int n, std::mt19937& rng, double lo, double hi) {
   std::uniform_real_distribution<double> U(lo, hi);
   Points2 P(n, 2);
@@ -151,6 +162,33 @@ inline Points2 random_in_disk(int n, std::mt19937& rng, double radius = 1.0) {
     if (p.squaredNorm() < 1) P.row(i++) = radius * p.transpose();
   }
   return P;
+}
+
+/// The Newton matrix of the power cells cells_of(w) (H_ij = −coupling_ij, H_ii = Σ_j
+/// coupling_ij) as a dense matrix, and the largest gap between its columns and central
+/// differences (step h) of the cell masses: an independent check of the exact Hessian.
+struct HessianCheck {
+  Eigen::MatrixXd H;
+  double worst = 0;
+};
+template <class CellsOf>
+HessianCheck hessian_vs_differences(CellsOf&& cells_of, const VectorXd& w, double h = 1e-6) {
+  const Index n = w.size();
+  const auto C = cells_of(w);
+  HessianCheck R{Eigen::MatrixXd::Zero(n, n), 0.0};
+  for (Index i = 0; i < n; ++i)
+    for (Index k = C.diagram.offsets[i]; k < C.diagram.offsets[i + 1]; ++k) {
+      R.H(i, C.diagram.neighbors[k]) = -C.coupling[k];
+      R.H(i, i) += C.coupling[k];
+    }
+  for (Index j = 0; j < n; ++j) {
+    VectorXd wp = w, wm = w;
+    wp[j] += h;
+    wm[j] -= h;
+    const VectorXd fd = (cells_of(wp).mass - cells_of(wm).mass) / (2 * h);
+    R.worst = std::max(R.worst, (fd - R.H.col(j)).cwiseAbs().maxCoeff());
+  }
+  return R;
 }
 
 }  // namespace brenier::test

@@ -9,19 +9,12 @@
 #include <random>
 
 #include "brenier/ot/spherical_ot.h"
+#include "ot_test_helpers.h"
 
 namespace brenier {
 namespace {
 
-Points3 random_on_sphere(int n, std::mt19937& rng) {
-  std::normal_distribution<double> N(0, 1);
-  Points3 P(n, 3);
-  for (int i = 0; i < n; ++i) {
-    Eigen::Vector3d v(N(rng), N(rng), N(rng));
-    P.row(i) = v.normalized().transpose();
-  }
-  return P;
-}
+using test::random_on_sphere;
 
 TEST(SphericalCells, SinglePointAndTwoCaps) {
   Points3 y(1, 3);
@@ -111,21 +104,8 @@ TEST(SphericalCells, HessianMatchesFiniteDifferences) {
   VectorXd w(n);
   for (auto& v : w) v = W(rng);
   const auto C = compute_spherical_power_cells(y, w);
-  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
-  for (int i = 0; i < n; ++i)
-    for (Index k = C.diagram.offsets[i]; k < C.diagram.offsets[i + 1]; ++k) {
-      H(i, C.diagram.neighbors[k]) = -C.coupling[k];
-      H(i, i) += C.coupling[k];
-    }
-  const double h = 1e-6;
-  double worst = 0;
-  for (int j = 0; j < n; ++j) {
-    VectorXd wp = w, wm = w;
-    wp[j] += h;
-    wm[j] -= h;
-    const VectorXd fd = (compute_spherical_power_cells(y, wp).mass - compute_spherical_power_cells(y, wm).mass) / (2 * h);
-    worst = std::max(worst, (fd - H.col(j)).cwiseAbs().maxCoeff());
-  }
+  const auto [H, worst] = test::hessian_vs_differences(
+      [&](const VectorXd& x) { return compute_spherical_power_cells(y, x); }, w);
   std::printf("  spherical hessian: max |H - FD| = %.3g, max |H| = %.3g\n", worst, H.cwiseAbs().maxCoeff());
   EXPECT_LT(worst, 1e-6 * H.cwiseAbs().maxCoeff());
   // Facet arc lengths: Δφ / (2|a|) · 2|a| sin ρ … recomputed as coupling·2|y_i − y_j|·sin ρ is

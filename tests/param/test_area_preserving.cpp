@@ -64,17 +64,23 @@ AreaCheck check_areas(const Points3& V, const Points3& P, const Triangles& F, bo
   return c;
 }
 
-TEST(AreaPreserving, NonUniformDiskFromWrittenFile) {
-  const SurfaceMesh mesh = warped_disk(12);
-  const AreaPreservingResult r = area_preserving_map(mesh);
-  EXPECT_EQ(r.target, ConformalTarget::Disk);
-  EXPECT_LE(r.ot_max_relative_error, 1e-6);
+/// The map's image written as an OBJ (input faces, image positions) and read back: the
+/// figures are recomputed from the file, not from the result struct.
+SurfaceMesh written_image(const SurfaceMesh& mesh, const AreaPreservingResult& r) {
   TempDir dir;
   SurfaceMesh img;
   img.V = r.image;
   img.F = mesh.F;
   write_surface_mesh(dir / "image.obj", img);
-  const SurfaceMesh back = read_surface_mesh(dir / "image.obj");
+  return read_surface_mesh(dir / "image.obj");
+}
+
+TEST(AreaPreserving, NonUniformDiskFromWrittenFile) {
+  const SurfaceMesh mesh = warped_disk(12);
+  const AreaPreservingResult r = area_preserving_map(mesh);
+  EXPECT_EQ(r.target, ConformalTarget::Disk);
+  EXPECT_LE(r.ot_max_relative_error, 1e-6);
+  const SurfaceMesh back = written_image(mesh, r);
   ASSERT_EQ(back.num_vertices(), mesh.num_vertices());
   const AreaCheck conformal = check_areas(mesh.V, r.conformal.image, mesh.F, false);
   const AreaCheck c = check_areas(mesh.V, back.V, back.F, false);
@@ -130,12 +136,7 @@ TEST(AreaPreserving, CrowdedLongEllipsoidFromWrittenFile) {
   EXPECT_GT(r.crowded_vertices, 50);
   EXPECT_GT(r.crowding_rounds, 0);
   EXPECT_LE(r.ot_max_relative_error, 1e-6);
-  TempDir dir;
-  SurfaceMesh img;
-  img.V = r.image;
-  img.F = mesh.F;
-  write_surface_mesh(dir / "image.obj", img);
-  const SurfaceMesh back = read_surface_mesh(dir / "image.obj");
+  const SurfaceMesh back = written_image(mesh, r);
   ASSERT_EQ(back.num_vertices(), mesh.num_vertices());
   for (Index i = 0; i < back.num_vertices(); ++i) ASSERT_NEAR(back.V.row(i).norm(), 1.0, 1e-9);
   const AreaCheck c = check_areas(mesh.V, back.V, back.F, true);
