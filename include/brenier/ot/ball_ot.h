@@ -70,18 +70,10 @@ struct BallPowerCells {
 /// volume to ~1e-10 relative or better, one below ~1e-16 may come out empty). Throws InputError for mismatched sizes or non-finite coordinates/weights.
 BallPowerCells compute_ball_power_cells(const Points3& y, const VectorXd& weights);
 
-struct BallOtResult {
-  Status status;
-  bool invalid_input = false;
-  VectorXd weights, target_mass, cell_mass, cell_cost;
-  Points3 centroid;
-  double cost = 0, max_relative_error = 0, rms_relative_error = 0, mass_scale = 1;
-  int iterations = 0, diagrams = 0;
-  double seconds = 0, diagram_seconds = 0, integration_seconds = 0, linear_seconds = 0;
+/// start: "voronoi", "scaled voronoi (s = …)" or "given" (+ " + mass continuation").
+struct BallOtResult : OtResult3 {
   double analyze_seconds = 0, factorize_seconds = 0;  ///< parts of linear_seconds (CHOLMOD)
-  std::string start;  ///< "voronoi", "scaled voronoi (s = …)" or "given" (+ " + mass continuation")
   int continuation_stages = 0;  ///< stages of the mass continuation (0 = direct Newton)
-  std::vector<OtIteration> history;
 };
 
 /// Uniform measure on B³ to Σ νᵢ δ_{yᵢ}; masses scaled to total 4π/3 (the scale reported).

@@ -43,6 +43,23 @@ struct OtIteration {
   double seconds = 0;             ///< since the start of the solve
 };
 
+/// The figures every 3D-embedded solve (sphere, ball) returns: weights, cells' masses,
+/// centroids (n×3) and costs, errors, counts and times, and the per-iteration history. The
+/// meaning of each field is that of SemiDiscreteOtResult below.
+struct OtResult3 {
+  Status status;
+  bool invalid_input = false;
+  VectorXd weights, target_mass, cell_mass, cell_cost;
+  Points3 centroid;
+  double cost = 0, max_relative_error = 0, rms_relative_error = 0, mass_scale = 1;
+  int iterations = 0, diagrams = 0;
+  double seconds = 0, diagram_seconds = 0, integration_seconds = 0, linear_seconds = 0;
+  int factorizations = 0;  ///< Cholesky factorizations of a Newton matrix
+  int cg_iterations = 0;   ///< CG iterations preconditioned by the factorization held
+  std::string start;       ///< how the start weights were chosen
+  std::vector<OtIteration> history;
+};
+
 /// The solution. Weights use the power-distance convention (power_diagram.h):
 /// cell_i = {x ∈ Ω : |x − y_i|² − w_i ≤ |x − y_j|² − w_j}; the gauge is fixed by w_k = w⁰_k for
 /// one index k (weights are defined up to a common constant).

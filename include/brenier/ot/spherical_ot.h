@@ -54,19 +54,7 @@ SphericalPowerCells compute_spherical_power_cells(const SphericalDomain& domain,
 /// The uniform measure.
 SphericalPowerCells compute_spherical_power_cells(const Points3& y, const VectorXd& weights);
 
-struct SphericalOtResult {
-  Status status;
-  bool invalid_input = false;
-  VectorXd weights, target_mass, cell_mass, cell_cost;
-  Points3 centroid;
-  double cost = 0, max_relative_error = 0, rms_relative_error = 0, mass_scale = 1;
-  int iterations = 0, diagrams = 0;
-  double seconds = 0, diagram_seconds = 0, integration_seconds = 0, linear_seconds = 0;
-  int factorizations = 0;  ///< Cholesky factorizations of a Newton matrix
-  int cg_iterations = 0;   ///< CG iterations preconditioned by the factorization held
-  std::string start;
-  std::vector<OtIteration> history;
-};
+struct SphericalOtResult : OtResult3 {};
 
 /// The source measure μ of `domain` to Σ νᵢ δ_{yᵢ}; masses scaled to total μ(S²) (4π for the
 /// uniform measure). Start w = 0 (spherical Voronoi: no empty cell for distinct targets and
