@@ -63,6 +63,7 @@ TEST(VolumePreservingCli, RoundTripWithImportanceAndMorph) {
   EXPECT_EQ(j["codomain"], "ball");
   const auto& vp = j["volume_preserving"];
   EXPECT_LE(vp["ot"]["max_relative_error"].get<double>(), 1e-6);
+  EXPECT_GE(vp["ot"]["continuation_stages"].get<int>(), 0);  // reported (0: direct Newton)
   EXPECT_TRUE(vp["importance"].get<bool>());
   EXPECT_EQ(vp["inverted_tets"].get<Index>(), 0);
   EXPECT_NEAR(vp["image_volume"].get<double>(), total, 1e-9);
