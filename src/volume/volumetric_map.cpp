@@ -832,14 +832,7 @@ VolumeMapResult volume_map(const TetMesh& mesh, const BoundaryMap& boundary,
         InversionGuardFigures g;
         r.image = blend_out_new_inversions(mesh.V, mesh.T, r.harmonic_image, r.image, &g,
                                            o.untangle_passes);
-        r.inversion_guard.new_inverted_tets += g.new_inverted_tets;
-        r.inversion_guard.blended_vertices += g.blended_vertices;
-        r.inversion_guard.reverted_vertices += g.reverted_vertices;
-        r.inversion_guard.rounds += g.rounds;
-        r.inversion_guard.untangle_passes += g.untangle_passes;
-        r.inversion_guard.untangled_vertices += g.untangled_vertices;
-        r.inversion_guard.after_untangling += g.after_untangling;
-        r.inversion_guard.seconds += g.seconds;
+        r.inversion_guard += g;
         if (o.polish_passes > 0) {
           DistortionPolishFigures pf;
           std::vector<Index> guard_moved;
@@ -848,12 +841,7 @@ VolumeMapResult volume_map(const TetMesh& mesh, const BoundaryMap& boundary,
           r.image = polish_against_reference(mesh.V, mesh.T, r.harmonic_image, r.image,
                                              boundary.vertices, &pf, o.polish_passes,
                                              o.polish_level, guard_moved);
-          r.polish.worse_tets += pf.worse_tets;
-          r.polish.candidate_vertices += pf.candidate_vertices;
-          r.polish.moves += pf.moves;
-          r.polish.moved_vertices += pf.moved_vertices;
-          r.polish.passes += pf.passes;
-          r.polish.seconds += pf.seconds;
+          r.polish += pf;
         }
       }
       r.energy = acap_energy(mesh.V, mesh.T, R, o.omega, r.image);

@@ -161,6 +161,14 @@ struct InversionGuardFigures {
   int untangle_passes = 0;
   int rounds = 0;               ///< of the blend
   double seconds = 0;
+  /// Sums the figures of another round (the ACAP iterations each run the guard).
+  InversionGuardFigures& operator+=(const InversionGuardFigures& o) {
+    new_inverted_tets += o.new_inverted_tets, blended_vertices += o.blended_vertices;
+    reverted_vertices += o.reverted_vertices, untangled_vertices += o.untangled_vertices;
+    after_untangling += o.after_untangling, untangle_passes += o.untangle_passes;
+    rounds += o.rounds, seconds += o.seconds;
+    return *this;
+  }
 };
 
 /// What the distortion polish did.
@@ -171,6 +179,13 @@ struct DistortionPolishFigures {
   Index moved_vertices = 0;      ///< distinct vertices moved
   int passes = 0;
   double seconds = 0;
+  /// Sums the figures of another polish (one per ACAP iteration).
+  DistortionPolishFigures& operator+=(const DistortionPolishFigures& o) {
+    worse_tets += o.worse_tets, candidate_vertices += o.candidate_vertices;
+    moves += o.moves, moved_vertices += o.moved_vertices;
+    passes += o.passes, seconds += o.seconds;
+    return *this;
+  }
 };
 
 struct VolumeMapResult {
