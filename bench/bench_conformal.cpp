@@ -1,6 +1,8 @@
 // Benchmark: seconds per conformal map (disk, sphere, circle domain) on the libcgal-demo meshes,
 // beside the time of one CHOLMOD factorization of the same mesh's cotan Laplacian, with the
-// quality figures of each map. Prints one JSON document on stdout.
+// quality figures of each map. Prints one JSON document on stdout. Per backend: wall seconds
+// (best of two, all cores), the process CPU seconds of that run, and the wall seconds of the
+// best of two runs on one thread (TBB limited to one worker).
 // Usage: bench_conformal [MESH_DIR] [--only NAME]... [NAME=VALUE]...
 //   MESH_DIR default: $BRENIER_MESH_DIR/cgal or ~/.cache/brenier/meshes/cgal; --only restricts
 //   the meshes; NAME=VALUE sets ConformalOptions as the CLI's --option does
@@ -9,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -21,6 +24,8 @@
 #include "brenier/geometry/laplacian.h"
 #include "brenier/io/mesh_io.h"
 #include "brenier/solve/spd_solver.h"
+
+#include <tbb/global_control.h>
 
 #include "bench_support.h"
 
@@ -93,11 +98,18 @@ int main(int argc, char** argv) {
       ConformalOptions opt = base;
       set_conformal_option(opt, "solver", backend);
       try {
-        double best = 1e300;
+        double best = 1e300, best_cpu = 0, best_single = 1e300;
         ConformalResult r;
         for (int k = 0; k < 2; ++k) {
+          const std::clock_t c0 = std::clock();
           r = conformal_map(mesh, target, opt);
-          best = std::min(best, r.seconds);
+          const double cpu = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+          if (r.seconds < best) best = r.seconds, best_cpu = cpu;
+        }
+        {
+          const tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
+          for (int k = 0; k < 2; ++k)
+            best_single = std::min(best_single, conformal_map(mesh, target, opt).seconds);
         }
         double loop_dev = 0;
         for (const auto& c : r.loops) loop_dev = std::max(loop_dev, c.final_relative_deviation);
@@ -107,6 +119,8 @@ int main(int argc, char** argv) {
             sphere_dev = std::max(sphere_dev, std::abs(r.image.row(v).norm() - 1.0));
         run[backend] = {
             {"seconds", best},
+            {"cpu_seconds", best_cpu},
+            {"seconds_single_thread", best_single},
             {"seconds_per_factorization", best / factor_s},
             {"circle_error_before_projection", r.circle_error},
             {"loops", r.loops.size()},

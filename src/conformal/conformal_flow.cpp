@@ -21,6 +21,36 @@ double angle_error(const IntrinsicTriangulation& T, const std::vector<double>& t
   return err;
 }
 
+namespace {
+/// Conjugate gradients on H x = b preconditioned by the workspace's factorization (of an
+/// earlier Hessian): true when ‖b − H x‖ ≤ rtol ‖b‖ within max_iterations.
+bool preconditioned_cg(const SparseMatrix& H, const VectorXd& b, const FlowWorkspace& ws,
+                       double rtol, int max_iterations, VectorXd& x, long& iterations) {
+  const double bnorm = b.norm();
+  x.setZero(b.size());
+  if (!(bnorm > 0)) return true;
+  VectorXd r = b, z, p, Hp;
+  if (!ws.solve(r, z)) return false;
+  p = z;
+  double rz = r.dot(z);
+  for (int k = 0; k < max_iterations; ++k) {
+    ++iterations;
+    Hp = H * p;
+    const double pHp = p.dot(Hp);
+    if (!(pHp > 0) || !(rz > 0)) return false;
+    const double alpha = rz / pHp;
+    x += alpha * p;
+    r -= alpha * Hp;
+    if (r.norm() <= rtol * bnorm) return x.allFinite();
+    if (!ws.solve(r, z)) return false;
+    const double rz_new = r.dot(z);
+    p = z + (rz_new / rz) * p;
+    rz = rz_new;
+  }
+  return false;
+}
+}  // namespace
+
 FlowStats solve_flow(IntrinsicTriangulation& T, const std::vector<double>& target,
                      const std::vector<char>& fixed, const FlowOptions& options,
                      FlowWorkspace& workspace) {
@@ -57,7 +87,6 @@ FlowStats solve_flow(IntrinsicTriangulation& T, const std::vector<double>& targe
   const bool current = workspace.flips_at_angles == T.total_flips() && workspace.u_at_angles == u;
   if (!current) T.make_delaunay();
   double err = current ? residual_from_theta(r) : residual(r);
-  SpdSolver& solver = workspace.solver;
   std::vector<Triplet> trip;
   VectorXd d, r_new(n);
   std::vector<double> u0(nv);
@@ -76,6 +105,8 @@ FlowStats solve_flow(IntrinsicTriangulation& T, const std::vector<double>& targe
                        T.total_flips() - workspace.flips_at_factor <= T.num_edges() / 100 &&
                        workspace.index_at_factor == index;
     Status st;
+    bool solved = false;
+    SparseMatrix H_current;
     if (!reuse) {
       // Hessian: cotan Laplacian of the current Delaunay triangulation on free vertices
       // (w was computed with the residual at the current point).
@@ -95,14 +126,29 @@ FlowStats solve_flow(IntrinsicTriangulation& T, const std::vector<double>& targe
       }
       const double mean_diag = std::max(diag.cwiseAbs().mean(), 1e-300);
       for (int i = 0; i < n; ++i) trip.emplace_back(i, i, diag[i] + 1e-14 * mean_diag);
-      SparseMatrix H(n, n);
+      SparseMatrix& H = H_current;
+      H.resize(n, n);
       H.setFromTriplets(trip.begin(), trip.end());
-      st = solver.factorize(H);
+      // Optionally first conjugate gradients on the new Hessian preconditioned by the held
+      // factor (a few solves instead of a factorization), to the forcing tolerance
+      // min(max(err, 1e-6), 0.05); H is factored when they do not converge in 10 iterations.
+      if (options.cg_before_refactor && workspace.have_factor &&
+          workspace.index_at_factor == index &&
+          preconditioned_cg(H, r, workspace, std::clamp(err, 1e-6, 0.05), 10, d,
+                            workspace.cg_iterations)) {
+        ++workspace.cg_solves;
+        solved = true;
+      }
+    }
+    if (!reuse && !solved) {
+      SparseMatrix& H = H_current;
+      st = workspace.factorize(H);
       ++workspace.factorizations;
       if (!st) {
         // Degenerate triangles can leave a free vertex without stiffness: regularize.
+        const double mean_diag = std::max(H.diagonal().cwiseAbs().mean(), 1e-300);
         for (int i = 0; i < n; ++i) H.coeffRef(i, i) += 1e-8 * mean_diag;
-        st = solver.factorize(H);
+        st = workspace.factorize(H);
         if (!st) {
           stats.status = Status::failure("Hessian factorization failed: " + st.message);
           break;
@@ -112,7 +158,7 @@ FlowStats solve_flow(IntrinsicTriangulation& T, const std::vector<double>& targe
       workspace.flips_at_factor = T.total_flips();
       workspace.index_at_factor = index;
     }
-    st = solver.solve(r, d);
+    if (!solved) st = workspace.solve(r, d);
     if (!st || !d.allFinite()) {
       stats.status = Status::failure("Newton step solve failed: " + st.message);
       break;

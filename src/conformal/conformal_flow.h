@@ -14,6 +14,7 @@
 #include "brenier/core/error.h"
 #include "brenier/solve/spd_solver.h"
 #include "intrinsic_triangulation.h"
+#include "parallel_ldlt.h"
 
 namespace brenier::conformal_detail {
 
@@ -21,6 +22,11 @@ struct FlowOptions {
   double tolerance = 1e-12;  ///< on max |θ_i − Θ_i| over free vertices
   int max_iterations = 100;
   double max_step = 4.0;  ///< max |Δu| of one trial step
+  /// Before refactoring a Hessian, try CG preconditioned by the held factor. Measured: pays
+  /// off for the sphere (one solve, few Newton steps, large factorizations: bunny00 −10 % of
+  /// the instructions), not for the planar maps' boundary iteration, whose many later solves
+  /// are single chord steps with a fresh factor (lion-head +12 %).
+  bool cg_before_refactor = false;
 };
 
 struct FlowStats {
@@ -30,15 +36,26 @@ struct FlowStats {
   long flips = 0;
 };
 
-/// Reused between solves: the factorization keeps its symbolic analysis while the
-/// intrinsic connectivity does not change.
-/// A factorization is reused (a chord Newton step) while the connectivity has changed by few
-/// flips (≤ 1 % of the edges) and the previous step contracted the residual well; otherwise
-/// the Hessian is refactored.
+/// Reused between solves. A factorization is reused (a chord Newton step) while the
+/// connectivity has changed by few flips (≤ 1 % of the edges) and the previous step contracted
+/// the residual well; otherwise the Hessian is refactored (or first tried by preconditioned
+/// CG, see FlowOptions::cg_before_refactor).
+/// The Eigen backend factors with ParallelLdlt (no input checks: H is built symmetric),
+/// the others through SpdSolver.
 struct FlowWorkspace {
-  explicit FlowWorkspace(SolverBackend backend) : solver(backend) {}
+  explicit FlowWorkspace(SolverBackend backend)
+      : solver(backend), use_ldlt(backend == SolverBackend::Eigen) {}
   SpdSolver solver;
+  bool use_ldlt;
+  ParallelLdlt ldlt;
+  Status factorize(const SparseMatrix& H) {
+    return use_ldlt ? ldlt.factorize(H) : solver.factorize(H);
+  }
+  Status solve(const VectorXd& b, VectorXd& x) const {
+    return use_ldlt ? ldlt.solve(b, x) : solver.solve(b, x);
+  }
   long factorizations = 0;
+  long cg_solves = 0, cg_iterations = 0;  ///< Newton steps solved by preconditioned CG
   bool have_factor = false;
   long flips_at_factor = -1;
   bool reuse_ok = false;

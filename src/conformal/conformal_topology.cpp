@@ -5,6 +5,7 @@
 #include "brenier/conformal/conformal_map.h"
 #include "brenier/core/error.h"
 #include "brenier/mesh/topology.h"
+#include "map_common.h"
 
 namespace brenier {
 
@@ -108,14 +109,17 @@ void check_conformal_topology(const ConformalTopology& t, ConformalTarget target
 
 ConformalResult conformal_map(const SurfaceMesh& mesh, ConformalTarget target,
                               const ConformalOptions& options) {
+  using namespace conformal_detail;
+  const auto t0 = Clock::now();
+  validate(mesh, "conformal map input");
   const ConformalTopology t = conformal_topology(mesh);
   check_conformal_topology(t, target);
   if (target == ConformalTarget::Auto) target = choose_conformal_target(t);
-  switch (target) {
-    case ConformalTarget::Disk: return conformal_disk_map(mesh, options);
-    case ConformalTarget::Sphere: return conformal_sphere_map(mesh, options);
-    default: return circle_domain_map(mesh, options);
-  }
+  ConformalResult r = target == ConformalTarget::Sphere
+                          ? sphere_map(mesh, options, true)
+                          : planar_circle_map(mesh, options, target, true);
+  r.seconds = seconds_since(t0);  // the triage included
+  return r;
 }
 
 }  // namespace brenier

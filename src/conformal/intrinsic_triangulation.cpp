@@ -9,6 +9,9 @@
 #include <limits>
 #include <numeric>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include "brenier/core/error.h"
 
 namespace brenier::conformal_detail {
@@ -172,9 +175,11 @@ bool IntrinsicTriangulation::EdgeLengths::compute(const IntrinsicTriangulation& 
   flips_at = T.total_flips_;
   const int ne = T.num_edges();
   log.resize(ne);
+  tbb::parallel_for(tbb::blocked_range<int>(0, ne, 8192), [&](const tbb::blocked_range<int>& r) {
+    for (int e = r.begin(); e != r.end(); ++e) log[e] = T.log_length(e);
+  });
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (int e = 0; e < ne; ++e) {
-    log[e] = T.log_length(e);
     lo = std::min(lo, log[e]);
     hi = std::max(hi, log[e]);
   }
@@ -182,7 +187,9 @@ bool IntrinsicTriangulation::EdgeLengths::compute(const IntrinsicTriangulation& 
   if (scaled) {
     shift = 0.5 * (lo + hi);
     length.resize(ne);
-    for (int e = 0; e < ne; ++e) length[e] = std::exp(log[e] - shift);
+    tbb::parallel_for(tbb::blocked_range<int>(0, ne, 8192), [&](const tbb::blocked_range<int>& r) {
+      for (int e = r.begin(); e != r.end(); ++e) length[e] = std::exp(log[e] - shift);
+    });
   }
   return scaled;
 }
@@ -265,9 +272,15 @@ long IntrinsicTriangulation::make_delaunay() {
   EdgeLengths& L = scratch_;
   L.ensure(*this);
   std::vector<char>& queued = queued_;
-  queued.assign(ne, 1);
-  std::deque<int> queue(ne);
-  std::iota(queue.begin(), queue.end(), 0);
+  queued.assign(ne, 0);
+  // The queue starts with the edges that are not Delaunay (one parallel pass over all edges;
+  // after a Newton step most of them are).
+  tbb::parallel_for(tbb::blocked_range<int>(0, ne, 8192), [&](const tbb::blocked_range<int>& r) {
+    for (int e = r.begin(); e != r.end(); ++e) queued[e] = is_delaunay(e, L) ? 0 : 1;
+  });
+  std::deque<int> queue;
+  for (int e = 0; e < ne; ++e)
+    if (queued[e]) queue.push_back(e);
   long flips = 0;
   const long cap = 20L * ne + 1000;
   while (!queue.empty() && flips < cap) {

@@ -91,16 +91,6 @@ long untangle_inverted_faces(const SurfaceMesh& mesh, Points3& P, bool sphere,
     const double o = sphere ? nrm.dot(a + b + c) : nrm.z();
     return !(o > 0);
   };
-  std::vector<std::vector<Index>> nbr(n);
-  for (Index f = 0; f < m; ++f)
-    for (int k = 0; k < 3; ++k) {
-      nbr[mesh.F(f, k)].push_back(mesh.F(f, (k + 1) % 3));
-      nbr[mesh.F(f, k)].push_back(mesh.F(f, (k + 2) % 3));
-    }
-  for (auto& l : nbr) {
-    std::sort(l.begin(), l.end());
-    l.erase(std::unique(l.begin(), l.end()), l.end());
-  }
   auto count = [&]() {
     Index c = 0;
     for (Index f = 0; f < m; ++f) c += inverted(f) ? 1 : 0;
@@ -109,29 +99,66 @@ long untangle_inverted_faces(const SurfaceMesh& mesh, Points3& P, bool sphere,
   const Index initial = count();
   // Local repair only: many inverted faces mean a global problem that averaging would hide.
   if (initial == 0 || initial > std::max<Index>(20, m / 1000)) return 0;
+  // faces of each vertex (compressed rows); neighbours are gathered from them when needed
+  std::vector<Index> vf_start(n + 1, 0), vf(3 * m);
+  for (Index f = 0; f < m; ++f)
+    for (int k = 0; k < 3; ++k) ++vf_start[mesh.F(f, k) + 1];
+  for (Index v = 0; v < n; ++v) vf_start[v + 1] += vf_start[v];
+  {
+    std::vector<Index> fill(vf_start.begin(), vf_start.end() - 1);
+    for (Index f = 0; f < m; ++f)
+      for (int k = 0; k < 3; ++k) vf[fill[mesh.F(f, k)]++] = f;
+  }
+  std::vector<std::vector<Index>> nbr(n);  // filled for active vertices
+  auto neighbors = [&](Index v, std::vector<Index>& out) {  // sorted, unique
+    out.clear();
+    for (Index q = vf_start[v]; q < vf_start[v + 1]; ++q)
+      for (int k = 0; k < 3; ++k)
+        if (mesh.F(vf[q], k) != v) out.push_back(mesh.F(vf[q], k));
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+  };
+  // Only faces at moved (active) vertices can change: inverted faces are searched among them.
   const Points3 original = P;
   long moves = 0;
-  std::vector<char> active(n, 0);
+  std::vector<char> active(n, 0), face_seen(m, 0);
+  std::vector<Index> active_list, faces;
+  auto activate = [&](Index v) {
+    if (active[v]) return;
+    active[v] = 1;
+    active_list.push_back(v);
+    neighbors(v, nbr[v]);
+    for (Index q = vf_start[v]; q < vf_start[v + 1]; ++q)
+      if (!face_seen[vf[q]]) {
+        face_seen[vf[q]] = 1;
+        faces.push_back(vf[q]);
+      }
+  };
+  for (Index f = 0; f < m; ++f)
+    if (inverted(f))
+      for (int k = 0; k < 3; ++k) activate(mesh.F(f, k));
   for (int round = 0; round < 200; ++round) {
-    std::vector<Index> bad;
-    for (Index f = 0; f < m; ++f)
-      if (inverted(f)) bad.push_back(f);
-    if (bad.empty()) break;
-    for (Index f : bad)
-      for (int k = 0; k < 3; ++k) active[mesh.F(f, k)] = 1;
+    bool any = false;
+    for (size_t q = 0; q < faces.size(); ++q)  // (activate appends to faces)
+      if (const Index f = faces[q]; inverted(f)) {
+        any = true;
+        for (int k = 0; k < 3; ++k) activate(mesh.F(f, k));
+      }
+    if (!any) break;
     if (round > 0 && round % 20 == 0) {  // grow the region by one ring
-      std::vector<char> grown = active;
-      for (Index v = 0; v < n; ++v)
-        if (active[v])
-          for (Index w : nbr[v]) grown[w] = 1;
-      active.swap(grown);
+      const std::vector<Index> ring(active_list.begin(), active_list.end());
+      for (Index v : ring)
+        for (Index w : nbr[v]) activate(w);
     }
+    std::sort(active_list.begin(), active_list.end());  // vertices move in index order
     for (int sweep = 0; sweep < 5; ++sweep)
-      for (Index v = 0; v < n; ++v) {
-        if (!active[v] || pinned[v] || nbr[v].empty()) continue;
+      for (Index v : active_list) {
+        if (pinned[v]) continue;
+        const std::vector<Index>& nb = nbr[v];
+        if (nb.empty()) continue;
         Vector3d s = Vector3d::Zero();
-        for (Index w : nbr[v]) s += P.row(w).transpose();
-        s /= static_cast<double>(nbr[v].size());
+        for (Index w : nb) s += P.row(w).transpose();
+        s /= static_cast<double>(nb.size());
         if (sphere) s.normalize();
         P.row(v) = s.transpose();
         ++moves;

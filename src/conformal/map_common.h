@@ -54,4 +54,12 @@ int farthest_vertex(const Triangles& F, Index num_vertices, const std::vector<in
 /// Vertex masses: a third of the incident input face areas.
 VectorXd vertex_areas(const SurfaceMesh& mesh);
 
+/// The maps behind conformal_disk_map / circle_domain_map (kind Disk or CircleDomain) and
+/// conformal_sphere_map. With topology_checked the caller has already validated the mesh and
+/// checked its topology for this target (conformal_map's triage), so it is not rebuilt.
+ConformalResult planar_circle_map(const SurfaceMesh& mesh, const ConformalOptions& options,
+                                  ConformalTarget kind, bool topology_checked);
+ConformalResult sphere_map(const SurfaceMesh& mesh, const ConformalOptions& options,
+                           bool topology_checked);
+
 }  // namespace brenier::conformal_detail

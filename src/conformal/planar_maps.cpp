@@ -9,6 +9,8 @@
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
 
+#include <tbb/task_group.h>
+
 #include "brenier/conformal/conformal_map.h"
 #include "brenier/core/error.h"
 #include "brenier/geometry/face_geometry.h"
@@ -16,6 +18,7 @@
 #include "brenier/solve/spd_solver.h"
 #include "conformal_flow.h"
 #include "map_common.h"
+#include "parallel_ldlt.h"
 #include "qc_descent.h"
 
 namespace brenier {
@@ -35,34 +38,58 @@ constexpr double kEarDepth = 5e-5;
 ///    the discrete conformal energy E_D − A (Dirichlet energy minus signed area; Lévy et al.
 ///    2002, Mullen et al. 2008) by Newton's method on the boundary angles with the Schur
 ///    complement of the cotan Laplacian; the three Möbius directions are projected out.
-void refine_harmonic(const SurfaceMesh& mesh, const IntrinsicTriangulation& T,
+/// What refine_harmonic solves with: the input's cotan Laplacian, its interior/boundary
+/// blocks and the interior block factored. It depends on the input alone, so it is built
+/// beside the flow (a parallel task).
+struct HarmonicSystem {
+  SparseMatrix L, LIB;
+  std::vector<int> index, bindex;  ///< interior / boundary numbering of the vertices (−1: other)
+  int n = 0, m = 0;
+  ParallelLdlt solver;
+  bool ok = false;  ///< factored (and n > 0)
+};
+
+HarmonicSystem harmonic_system(const SurfaceMesh& mesh, const std::vector<char>& used,
+                               const std::vector<char>& boundary) {
+  HarmonicSystem h;
+  const int nv = mesh.num_vertices();
+  h.L = cotan_laplacian(mesh.V, mesh.F);
+  h.index.assign(nv, -1);
+  h.bindex.assign(nv, -1);
+  for (int v = 0; v < nv; ++v)
+    if (used[v] && !boundary[v]) h.index[v] = h.n++;
+  if (h.n == 0) return h;
+  for (int v = 0; v < nv; ++v)
+    if (used[v] && boundary[v]) h.bindex[v] = h.m++;
+  std::vector<Triplet> trip, tripB;
+  for (int k = 0; k < h.L.outerSize(); ++k)
+    for (SparseMatrix::InnerIterator it(h.L, k); it; ++it) {
+      const int i = static_cast<int>(it.row()), j = static_cast<int>(it.col());
+      if (h.index[i] < 0) continue;
+      if (h.index[j] >= 0)
+        trip.emplace_back(h.index[i], h.index[j], it.value());
+      else if (h.bindex[j] >= 0)
+        tripB.emplace_back(h.index[i], h.bindex[j], it.value());
+    }
+  SparseMatrix A(h.n, h.n);
+  h.LIB.resize(h.n, h.m);
+  A.setFromTriplets(trip.begin(), trip.end());
+  h.LIB.setFromTriplets(tripB.begin(), tripB.end());
+  h.ok = static_cast<bool>(h.solver.factorize(A));
+  return h;
+}
+
+void refine_harmonic(const SurfaceMesh& mesh, const HarmonicSystem& hs,
                      const std::vector<std::vector<int>>& loops, std::vector<Complex>& z,
                      ConformalResult& res) {
+  if (!hs.ok) return;
   const int nv = mesh.num_vertices();
-  const SparseMatrix L = cotan_laplacian(mesh.V, mesh.F);
-  std::vector<int> index(nv, -1), bindex(nv, -1);
-  int n = 0;
-  for (int v = 0; v < nv; ++v)
-    if (T.is_used_vertex(v) && !T.is_boundary_vertex(v)) index[v] = n++;
-  if (n == 0) return;
-  int m = 0;
-  for (int v = 0; v < nv; ++v)
-    if (T.is_used_vertex(v) && T.is_boundary_vertex(v)) bindex[v] = m++;
-  std::vector<Triplet> trip, tripB;
-  for (int k = 0; k < L.outerSize(); ++k)
-    for (SparseMatrix::InnerIterator it(L, k); it; ++it) {
-      const int i = static_cast<int>(it.row()), j = static_cast<int>(it.col());
-      if (index[i] < 0) continue;
-      if (index[j] >= 0)
-        trip.emplace_back(index[i], index[j], it.value());
-      else if (bindex[j] >= 0)
-        tripB.emplace_back(index[i], bindex[j], it.value());
-    }
-  SparseMatrix A(n, n), LIB(n, m);
-  A.setFromTriplets(trip.begin(), trip.end());
-  LIB.setFromTriplets(tripB.begin(), tripB.end());
-  SpdSolver solver(SolverBackend::Eigen);
-  if (!solver.compute(A)) return;
+  const SparseMatrix& L = hs.L;
+  const SparseMatrix& LIB = hs.LIB;
+  const std::vector<int>& index = hs.index;
+  const std::vector<int>& bindex = hs.bindex;
+  const int m = hs.m;
+  const ParallelLdlt& solver = hs.solver;
   // harmonic interior for boundary positions zb (m×2)
   auto harmonic = [&](const Eigen::MatrixXd& zb, std::vector<Complex>& out) {
     Eigen::MatrixXd rhs = -(LIB * zb), x;
@@ -225,11 +252,17 @@ void refine_harmonic(const SurfaceMesh& mesh, const IntrinsicTriangulation& T,
   z = best_z;
 }
 
+}  // namespace
+
+namespace conformal_detail {
+
 ConformalResult planar_circle_map(const SurfaceMesh& mesh, const ConformalOptions& opt,
-                                  ConformalTarget kind) {
+                                  ConformalTarget kind, bool topology_checked) {
   const auto t0 = Clock::now();
-  validate(mesh, "conformal map input");
-  check_conformal_topology(conformal_topology(mesh), kind);
+  if (!topology_checked) {
+    validate(mesh, "conformal map input");
+    check_conformal_topology(conformal_topology(mesh), kind);
+  }
   ConformalResult res;
   res.target = kind;
 
@@ -250,6 +283,29 @@ ConformalResult planar_circle_map(const SurfaceMesh& mesh, const ConformalOption
   }
 
   const int nv = T.num_vertices();
+  // The harmonic refinement's system depends on the input only: it is built and factored in
+  // a parallel task while the flow runs (joined before the refinement, or on the way out).
+  HarmonicSystem harmonic;
+  tbb::task_group harmonic_task;
+  struct Join {
+    tbb::task_group& g;
+    ~Join() {
+      try {
+        g.wait();
+      } catch (...) {
+      }
+    }
+  } join_harmonic{harmonic_task};
+  if (opt.harmonic_refinement) {
+    std::vector<char> used(nv), boundary(nv);
+    for (int v = 0; v < nv; ++v) {
+      used[v] = T.is_used_vertex(v) ? 1 : 0;
+      boundary[v] = T.is_boundary_vertex(v) ? 1 : 0;
+    }
+    harmonic_task.run([&harmonic, &mesh, used = std::move(used), boundary = std::move(boundary)] {
+      harmonic = harmonic_system(mesh, used, boundary);
+    });
+  }
   // Ears of inner loops: vertex b whose face (a, b, c) has both edges a→b, b→c on the loop.
   // With a, b, c on the hole's circle that face lies inside the hole, inverted; b is kept at
   // a relative depth kEarDepth inside the circle instead (see descend_qc).
@@ -337,8 +393,10 @@ ConformalResult planar_circle_map(const SurfaceMesh& mesh, const ConformalOption
   for (int it = 0;; ++it) {
     set_targets(x);
     const bool final_pass = change <= opt.circle_tolerance;
+    // Inexact inner solves: the flow only has to be accurate to a fraction of the targets'
+    // current change (measured: 5 % keeps one Newton step per refresh and the same fixed point).
     fo.tolerance = final_pass ? opt.curvature_tolerance
-                              : std::max(opt.curvature_tolerance, std::min(1e-6, 1e-3 * change));
+                              : std::max(opt.curvature_tolerance, std::min(1e-3, 0.05 * change));
     const FlowStats st = solve_flow(T, target, fixed, fo, workspace);
     res.newton_iterations += st.iterations;
     if (!st.status)
@@ -454,7 +512,8 @@ ConformalResult planar_circle_map(const SurfaceMesh& mesh, const ConformalOption
                            std::to_string(res.circle_error) + " (relative) before projection");
 
   if (opt.harmonic_refinement) {
-    refine_harmonic(mesh, T, loops, z, res);
+    harmonic_task.wait();
+    refine_harmonic(mesh, harmonic, loops, z, res);
     if (res.harmonic_blend > 0) {
       // the interior moved: conformal factors from the image areas of the vertex stars
       const VectorXd A = face_areas(mesh.V, mesh.F);
@@ -615,14 +674,14 @@ ConformalResult planar_circle_map(const SurfaceMesh& mesh, const ConformalOption
   return res;
 }
 
-}  // namespace
+}  // namespace conformal_detail
 
 ConformalResult conformal_disk_map(const SurfaceMesh& mesh, const ConformalOptions& options) {
-  return planar_circle_map(mesh, options, ConformalTarget::Disk);
+  return planar_circle_map(mesh, options, ConformalTarget::Disk, false);
 }
 
 ConformalResult circle_domain_map(const SurfaceMesh& mesh, const ConformalOptions& options) {
-  return planar_circle_map(mesh, options, ConformalTarget::CircleDomain);
+  return planar_circle_map(mesh, options, ConformalTarget::CircleDomain, false);
 }
 
 }  // namespace brenier

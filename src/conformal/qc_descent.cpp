@@ -4,9 +4,13 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <deque>
 #include <limits>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include "map_common.h"
 
@@ -191,6 +195,9 @@ class Layout {
 };
 
 /// Smoothed mean QC (and, with penalty > 0, the fold penalty) with its gradient.
+/// Faces are evaluated in parallel (TBB) into per-face terms that are then summed in face
+/// order and gathered per vertex in a fixed order: the result does not depend on the number
+/// of threads.
 class QcObjective {
  public:
   /// smoothing: ε of K = (s + √(s² − 4 + ε))/2 (0: the exact σmax/σmin).
@@ -218,119 +225,215 @@ class QcObjective {
     mean_area_ = m > 0 ? total_ / m : 1.0;
     const double s0 = 2 / kQ0;
     k0_ = 0.5 * (s0 + std::sqrt(s0 * s0 - 4));
+    // corners of each vertex (3f + k), in face order: the fixed order of the gradient gather
+    const Index n = mesh.num_vertices();
+    corner_start_.assign(n + 1, 0);
+    for (Index f = 0; f < m; ++f)
+      for (int k = 0; k < 3; ++k) ++corner_start_[F_(f, k) + 1];
+    for (Index v = 0; v < n; ++v) corner_start_[v + 1] += corner_start_[v];
+    corners_.resize(3 * m);
+    std::vector<int> fill(corner_start_.begin(), corner_start_.end() - 1);
+    for (Index f = 0; f < m; ++f)
+      for (int k = 0; k < 3; ++k) corners_[fill[F_(f, k)]++] = static_cast<int>(3 * f + k);
+    face_energy_.resize(m);
+    face_grad_.resize(6 * m);
   }
 
   /// E(P); grad (n×3) when non-null. `penalty` > 0 adds μ Σ A (q0 − q)₊² over the signed shape
   /// q = 2σ1σ2/(σ1² + σ2²) and does not reject folds; otherwise a fold gives +∞.
   double evaluate(const Points3& P, Points3* grad, double penalty, Index* folded) const {
-    if (!sphere_ && penalty == 0) return evaluate_planar(P, grad);
-    if (grad) grad->setZero(P.rows(), 3);
+    const Index m = F_.rows();
+    std::atomic<bool> rejected{false};
+    std::atomic<Index> nfold{0};
+    const bool fast = penalty == 0;
+    tbb::parallel_for(tbb::blocked_range<Index>(0, m, 2048), [&](const tbb::blocked_range<Index>& r) {
+      Index local_fold = 0;
+      for (Index f = r.begin(); f != r.end(); ++f) {
+        if (rejected.load(std::memory_order_relaxed)) return;
+        double* g = grad ? &face_grad_[6 * f] : nullptr;
+        bool fold = false;
+        const bool ok = !fast     ? general_term(P, f, g, penalty, face_energy_[f], fold)
+                        : sphere_ ? sphere_term(P, f, g, face_energy_[f])
+                                  : planar_term(P, f, g, face_energy_[f]);
+        if (fold) ++local_fold;
+        if (!ok) {
+          rejected = true;
+          return;
+        }
+      }
+      nfold += local_fold;
+    });
+    if (rejected) return kInf;
     double e = 0;
-    Index nfold = 0;
-    const double eps = eps_, q0 = kQ0;
-    for (Index f = 0; f < F_.rows(); ++f) {
-      const SourceFace& s = src_[f];
-      if (s.area == 0) continue;
-      const int i0 = F_(f, 0), i1 = F_(f, 1), i2 = F_(f, 2);
-      const Vector3d p0 = P.row(i0), p1 = P.row(i1), p2 = P.row(i2);
-      const Vector3d e1 = p1 - p0, e2 = p2 - p0;
-      const Vector3d n = e1.cross(e2);
-      const double nn = n.norm();
-      double orient;
-      Vector3d ref = Vector3d::UnitZ();
-      if (sphere_) {
-        ref = (p0 + p1 + p2).normalized();
-        orient = n.dot(ref);
-      } else {
-        orient = n.z();
-      }
-      if (!(orient > 0)) ++nfold;
-      if (!(nn > 0) || (!(orient > 0) && penalty == 0)) {
-        if (penalty == 0) return kInf;
-        continue;
-      }
-      const double T = s.gi11 * e1.dot(e1) + 2 * s.gi12 * e1.dot(e2) + s.gi22 * e2.dot(e2);
-      const double sq = 2 * s.area / nn;  // 1/√Δ
-      const double sv = T * sq;            // K + 1/K
-      double dT = 0, dn = 0;               // ∂E/∂T, ∂E/∂|n|
-      Vector3d gnz = Vector3d::Zero();     // ∂E/∂(n·ref) (penalty)
-      // Penalty mode: below the shape q0 (K ≳ 2/q0, folded faces included) the face's QC is
-      // replaced by a constant plus a linear push of the signed shape q = 2σ1σ2/(σ1² + σ2²)
-      // (same weight for every face): no barrier at the degenerate shape between folded and
-      // unfolded.
-      const double q = penalty > 0 ? orient / (s.area * T) : 1.0;
-      if (q < q0) {
-        e += s.area * k0_ + penalty * mean_area_ * (q0 - q);
-        if (grad) {
-          const double dq = -penalty * mean_area_;
-          dT += dq * (-orient / (s.area * T * T));
-          gnz = ref * (dq / (s.area * T));
-        }
-      } else {
-        const double root = std::sqrt(std::max(0.0, sv * sv - 4) + eps);
-        e += s.area * 0.5 * (sv + root);
-        if (grad) {
-          const double dK = 0.5 * (1 + sv / root);
-          dT = s.area * dK * sq;
-          dn = -s.area * dK * sv / nn;
-        }
-      }
-      if (grad) {
-        const Vector3d nh = n / nn;
-        // ∂|n|/∂e1 = e2 × n̂, ∂|n|/∂e2 = n̂ × e1; ∂(n·r)/∂e1 = e2 × r, ∂(n·r)/∂e2 = r × e1
-        // (r held fixed: the sphere's face direction changes slowly; penalty is planar-only)
-        Vector3d ge1 = dT * 2 * (s.gi11 * e1 + s.gi12 * e2) + dn * e2.cross(nh);
-        Vector3d ge2 = dT * 2 * (s.gi12 * e1 + s.gi22 * e2) + dn * nh.cross(e1);
-        if (q < q0) {
-          ge1 += e2.cross(gnz);
-          ge2 += gnz.cross(e1);
-        }
-        grad->row(i1) += ge1.transpose();
-        grad->row(i2) += ge2.transpose();
-        grad->row(i0) -= (ge1 + ge2).transpose();
-      }
-    }
+    for (Index f = 0; f < m; ++f) e += face_energy_[f];
     if (folded) *folded = nfold;
-    if (grad) *grad /= total_;
+    if (grad) {
+      const Index n = P.rows();
+      grad->resize(n, 3);
+      const double inv = 1 / total_;
+      tbb::parallel_for(tbb::blocked_range<Index>(0, n, 4096), [&](const tbb::blocked_range<Index>& r) {
+        for (Index v = r.begin(); v != r.end(); ++v) {
+          double gx = 0, gy = 0, gz = 0;
+          for (int q = corner_start_[v]; q < corner_start_[v + 1]; ++q) {
+            const int c = corners_[q], k = c % 3;
+            const double* t = &face_grad_[6 * (c / 3)];
+            if (k == 1) {
+              gx += t[0], gy += t[1], gz += t[2];
+            } else if (k == 2) {
+              gx += t[3], gy += t[4], gz += t[5];
+            } else {
+              gx -= t[0] + t[3], gy -= t[1] + t[4], gz -= t[2] + t[5];
+            }
+          }
+          (*grad)(v, 0) = gx * inv, (*grad)(v, 1) = gy * inv, (*grad)(v, 2) = gz * inv;
+        }
+      });
+    }
     return e / total_;
   }
 
  private:
-  /// evaluate() for a planar image without penalty (the common case, in 2D arithmetic): the
-  /// same formulas with n = (0, 0, n_z).
-  double evaluate_planar(const Points3& P, Points3* grad) const {
-    if (grad) grad->setZero(P.rows(), 3);
-    double e = 0;
-    for (Index f = 0; f < F_.rows(); ++f) {
-      const SourceFace& s = src_[f];
-      if (s.area == 0) continue;
-      const int i0 = F_(f, 0), i1 = F_(f, 1), i2 = F_(f, 2);
-      const double x0 = P(i0, 0), y0 = P(i0, 1);
-      const double ax = P(i1, 0) - x0, ay = P(i1, 1) - y0;  // e1
-      const double bx = P(i2, 0) - x0, by = P(i2, 1) - y0;  // e2
-      const double nz = ax * by - ay * bx;
-      if (!(nz > 0)) return kInf;
-      const double T = s.gi11 * (ax * ax + ay * ay) + 2 * s.gi12 * (ax * bx + ay * by) +
-                       s.gi22 * (bx * bx + by * by);
-      const double sq = 2 * s.area / nz;  // 1/√Δ
-      const double sv = T * sq;            // K + 1/K
+  /// Face f of a planar image without penalty (the common case, in 2D arithmetic): energy and,
+  /// when g is non-null, the gradient with respect to e1 = p1 − p0 and e2 = p2 − p0 (g[0..2],
+  /// g[3..5]). False when the face is not positively oriented.
+  bool planar_term(const Points3& P, Index f, double* g, double& energy) const {
+    const SourceFace& s = src_[f];
+    energy = 0;
+    if (g) std::fill(g, g + 6, 0.0);
+    if (s.area == 0) return true;
+    const int i0 = F_(f, 0), i1 = F_(f, 1), i2 = F_(f, 2);
+    const double x0 = P(i0, 0), y0 = P(i0, 1);
+    const double ax = P(i1, 0) - x0, ay = P(i1, 1) - y0;  // e1
+    const double bx = P(i2, 0) - x0, by = P(i2, 1) - y0;  // e2
+    const double nz = ax * by - ay * bx;
+    if (!(nz > 0)) return false;
+    const double T = s.gi11 * (ax * ax + ay * ay) + 2 * s.gi12 * (ax * bx + ay * by) +
+                     s.gi22 * (bx * bx + by * by);
+    const double sq = 2 * s.area / nz;  // 1/√Δ
+    const double sv = T * sq;            // K + 1/K
+    const double root = std::sqrt(std::max(0.0, sv * sv - 4) + eps_);
+    energy = s.area * 0.5 * (sv + root);
+    if (g) {
+      const double dK = 0.5 * (1 + sv / root);
+      const double dT2 = 2 * s.area * dK * sq, dn = -s.area * dK * sv / nz;
+      // ∂n_z/∂e1 = (e2.y, −e2.x), ∂n_z/∂e2 = (−e1.y, e1.x)
+      g[0] = dT2 * (s.gi11 * ax + s.gi12 * bx) + dn * by;
+      g[1] = dT2 * (s.gi11 * ay + s.gi12 * by) - dn * bx;
+      g[3] = dT2 * (s.gi12 * ax + s.gi22 * bx) - dn * ay;
+      g[4] = dT2 * (s.gi12 * ay + s.gi22 * by) + dn * ax;
+    }
+    return true;
+  }
+
+  /// Face f of a sphere image without penalty: planar_term's formulas with the normal
+  /// n = e1 × e2 (orientation: n · (p0 + p1 + p2) > 0), in plain 3D arithmetic.
+  bool sphere_term(const Points3& P, Index f, double* g, double& energy) const {
+    const SourceFace& s = src_[f];
+    energy = 0;
+    if (g) std::fill(g, g + 6, 0.0);
+    if (s.area == 0) return true;
+    const double* p0 = &P(F_(f, 0), 0);
+    const double* p1 = &P(F_(f, 1), 0);
+    const double* p2 = &P(F_(f, 2), 0);
+    const double a0 = p1[0] - p0[0], a1 = p1[1] - p0[1], a2 = p1[2] - p0[2];  // e1
+    const double b0 = p2[0] - p0[0], b1 = p2[1] - p0[1], b2 = p2[2] - p0[2];  // e2
+    const double n0 = a1 * b2 - a2 * b1, n1 = a2 * b0 - a0 * b2, n2 = a0 * b1 - a1 * b0;
+    const double orient = n0 * (p0[0] + p1[0] + p2[0]) + n1 * (p0[1] + p1[1] + p2[1]) +
+                          n2 * (p0[2] + p1[2] + p2[2]);
+    const double nn = std::sqrt(n0 * n0 + n1 * n1 + n2 * n2);
+    if (!(orient > 0) || !(nn > 0)) return false;
+    const double T = s.gi11 * (a0 * a0 + a1 * a1 + a2 * a2) +
+                     2 * s.gi12 * (a0 * b0 + a1 * b1 + a2 * b2) +
+                     s.gi22 * (b0 * b0 + b1 * b1 + b2 * b2);
+    const double inv_nn = 1 / nn;
+    const double sq = 2 * s.area * inv_nn;  // 1/√Δ
+    const double sv = T * sq;               // K + 1/K
+    const double root = std::sqrt(std::max(0.0, sv * sv - 4) + eps_);
+    energy = s.area * 0.5 * (sv + root);
+    if (g) {
+      const double dK = 0.5 * (1 + sv / root);
+      const double dT2 = 2 * s.area * dK * sq, dn = -s.area * dK * sv * inv_nn;
+      const double h0 = n0 * inv_nn, h1 = n1 * inv_nn, h2 = n2 * inv_nn;  // n̂
+      // ∂|n|/∂e1 = e2 × n̂, ∂|n|/∂e2 = n̂ × e1
+      g[0] = dT2 * (s.gi11 * a0 + s.gi12 * b0) + dn * (b1 * h2 - b2 * h1);
+      g[1] = dT2 * (s.gi11 * a1 + s.gi12 * b1) + dn * (b2 * h0 - b0 * h2);
+      g[2] = dT2 * (s.gi11 * a2 + s.gi12 * b2) + dn * (b0 * h1 - b1 * h0);
+      g[3] = dT2 * (s.gi12 * a0 + s.gi22 * b0) + dn * (h1 * a2 - h2 * a1);
+      g[4] = dT2 * (s.gi12 * a1 + s.gi22 * b1) + dn * (h2 * a0 - h0 * a2);
+      g[5] = dT2 * (s.gi12 * a2 + s.gi22 * b2) + dn * (h0 * a1 - h1 * a0);
+    }
+    return true;
+  }
+
+  /// Face f in general (penalty mode). False when the face rejects the image
+  /// (degenerate, or folded without penalty); `fold` reports a face not positively oriented.
+  bool general_term(const Points3& P, Index f, double* g, double penalty, double& energy,
+                    bool& fold) const {
+    const SourceFace& s = src_[f];
+    energy = 0;
+    if (g) std::fill(g, g + 6, 0.0);
+    if (s.area == 0) return true;
+    const double q0 = kQ0;
+    const int i0 = F_(f, 0), i1 = F_(f, 1), i2 = F_(f, 2);
+    const Vector3d p0 = P.row(i0), p1 = P.row(i1), p2 = P.row(i2);
+    const Vector3d e1 = p1 - p0, e2 = p2 - p0;
+    const Vector3d n = e1.cross(e2);
+    const double nn = n.norm();
+    double orient;
+    Vector3d ref = Vector3d::UnitZ();
+    if (sphere_) {
+      const Vector3d c = p0 + p1 + p2;
+      // only the sign is needed without penalty (the penalty is planar-only)
+      if (penalty > 0) {
+        ref = c.normalized();
+        orient = n.dot(ref);
+      } else {
+        orient = n.dot(c);
+      }
+    } else {
+      orient = n.z();
+    }
+    fold = !(orient > 0);
+    if (!(nn > 0) || (fold && penalty == 0)) return penalty > 0;
+    const double T = s.gi11 * e1.dot(e1) + 2 * s.gi12 * e1.dot(e2) + s.gi22 * e2.dot(e2);
+    const double sq = 2 * s.area / nn;  // 1/√Δ
+    const double sv = T * sq;            // K + 1/K
+    double dT = 0, dn = 0;               // ∂E/∂T, ∂E/∂|n|
+    Vector3d gnz = Vector3d::Zero();     // ∂E/∂(n·ref) (penalty)
+    // Penalty mode: below the shape q0 (K ≳ 2/q0, folded faces included) the face's QC is
+    // replaced by a constant plus a linear push of the signed shape q = 2σ1σ2/(σ1² + σ2²)
+    // (same weight for every face): no barrier at the degenerate shape between folded and
+    // unfolded.
+    const double q = penalty > 0 ? orient / (s.area * T) : 1.0;
+    if (q < q0) {
+      energy = s.area * k0_ + penalty * mean_area_ * (q0 - q);
+      if (g) {
+        const double dq = -penalty * mean_area_;
+        dT += dq * (-orient / (s.area * T * T));
+        gnz = ref * (dq / (s.area * T));
+      }
+    } else {
       const double root = std::sqrt(std::max(0.0, sv * sv - 4) + eps_);
-      e += s.area * 0.5 * (sv + root);
-      if (grad) {
+      energy = s.area * 0.5 * (sv + root);
+      if (g) {
         const double dK = 0.5 * (1 + sv / root);
-        const double dT2 = 2 * s.area * dK * sq, dn = -s.area * dK * sv / nz;
-        // ∂n_z/∂e1 = (e2.y, −e2.x), ∂n_z/∂e2 = (−e1.y, e1.x)
-        const double g1x = dT2 * (s.gi11 * ax + s.gi12 * bx) + dn * by;
-        const double g1y = dT2 * (s.gi11 * ay + s.gi12 * by) - dn * bx;
-        const double g2x = dT2 * (s.gi12 * ax + s.gi22 * bx) - dn * ay;
-        const double g2y = dT2 * (s.gi12 * ay + s.gi22 * by) + dn * ax;
-        (*grad)(i1, 0) += g1x, (*grad)(i1, 1) += g1y;
-        (*grad)(i2, 0) += g2x, (*grad)(i2, 1) += g2y;
-        (*grad)(i0, 0) -= g1x + g2x, (*grad)(i0, 1) -= g1y + g2y;
+        dT = s.area * dK * sq;
+        dn = -s.area * dK * sv / nn;
       }
     }
-    if (grad) *grad /= total_;
-    return e / total_;
+    if (g) {
+      const Vector3d nh = n / nn;
+      // ∂|n|/∂e1 = e2 × n̂, ∂|n|/∂e2 = n̂ × e1; ∂(n·r)/∂e1 = e2 × r, ∂(n·r)/∂e2 = r × e1
+      // (r held fixed: the sphere's face direction changes slowly; penalty is planar-only)
+      Vector3d ge1 = dT * 2 * (s.gi11 * e1 + s.gi12 * e2) + dn * e2.cross(nh);
+      Vector3d ge2 = dT * 2 * (s.gi12 * e1 + s.gi22 * e2) + dn * nh.cross(e1);
+      if (q < q0) {
+        ge1 += e2.cross(gnz);
+        ge2 += gnz.cross(e1);
+      }
+      for (int k = 0; k < 3; ++k) g[k] = ge1[k], g[3 + k] = ge2[k];
+    }
+    return true;
   }
 
   const Triangles& F_;
@@ -338,6 +441,8 @@ class QcObjective {
   double eps_;
   std::vector<SourceFace> src_;
   double total_ = 0, mean_area_ = 1, k0_ = 0;
+  std::vector<int> corner_start_, corners_;
+  mutable std::vector<double> face_energy_, face_grad_;  // scratch of evaluate()
 };
 
 /// L-BFGS with a backtracking (Armijo) line search on x; returns iterations done. With

@@ -30,30 +30,63 @@ Vec3L sphere_point(Complex num, Complex den) {
   return Vec3L(2 * nd.real() / s, 2 * nd.imag() / s, (nn - dd) / s);
 }
 
-/// Vertex whose star has the largest smallest corner angle (a well-shaped puncture).
+/// Step length of a balancing iteration (steps along the current area centroid c, of length
+/// ω|c|). Near the balanced point the centroid responds linearly, c' ≈ (1 − κω) c: the observed
+/// signed ratio σ = c'·c/|c|² gives κω = 1 − σ, and the next step is scaled to the estimate of
+/// the full correction, ω ← ω/(1 − σ), clamped to [1/4, 16]; ω = 1 far from balance (|c| ≥ ½),
+/// shorter steps when |c| grew. The plain step (ω = 1) converges only linearly (bunny00: factor
+/// 0.6 per step, 77 steps to 1e-16; 21 with the scaling).
+struct StepScale {
+  long double omega = 1;
+  Vec3L last = Vec3L::Zero();
+  long double next(const Vec3L& c) {
+    const long double l2 = last.squaredNorm();
+    if (c.norm() >= 0.5L) {
+      omega = 1;  // far from balanced: the plain step
+    } else if (c.squaredNorm() >= l2 && l2 > 0) {
+      omega = std::max(omega / 4, 0.25L);  // no progress: shorter steps
+    } else if (l2 > 0) {
+      const long double kw = 1 - c.dot(last) / l2;
+      omega = kw > 0.05L ? std::clamp(omega / kw, 0.25L, 16.0L) : std::min(2 * omega, 16.0L);
+    }
+    last = c;
+    return omega;
+  }
+};
+
+/// Vertex whose star has the largest smallest corner angle (a well-shaped puncture). Compared
+/// through cosines: the smallest angle of a face is opposite its shortest side.
 int best_puncture(const SurfaceMesh& mesh) {
-  const auto ang = corner_angles(mesh.V, mesh.F);
-  std::vector<double> worst(mesh.num_vertices(), std::numeric_limits<double>::infinity());
-  std::vector<int> degree(mesh.num_vertices(), 0);
+  const Index n = mesh.num_vertices();
+  std::vector<double> worst(n, -std::numeric_limits<double>::infinity());  // max cos per star
+  std::vector<int> degree(n, 0);
   for (Index f = 0; f < mesh.num_faces(); ++f) {
-    const double mn = ang.row(f).minCoeff();
+    const Vector3d a = mesh.V.row(mesh.F(f, 0)), b = mesh.V.row(mesh.F(f, 1)),
+                   c = mesh.V.row(mesh.F(f, 2));
+    double l[3] = {(b - c).squaredNorm(), (c - a).squaredNorm(), (a - b).squaredNorm()};
+    std::sort(l, l + 3);
+    const double den = 2 * std::sqrt(l[1] * l[2]);
+    const double cos_min = den > 0 ? std::min(1.0, (l[1] + l[2] - l[0]) / den) : 1.0;
     for (int k = 0; k < 3; ++k) {
-      worst[mesh.F(f, k)] = std::min(worst[mesh.F(f, k)], mn);
+      worst[mesh.F(f, k)] = std::max(worst[mesh.F(f, k)], cos_min);
       ++degree[mesh.F(f, k)];
     }
   }
   int best = mesh.F(0, 0);
-  for (Index v = 0; v < mesh.num_vertices(); ++v)
-    if (degree[v] >= 4 && std::isfinite(worst[v]) && worst[v] > worst[best]) best = v;
+  for (Index v = 0; v < n; ++v)
+    if (degree[v] >= 4 && worst[v] < worst[best]) best = v;
   return best;
 }
 
 }  // namespace
 
-ConformalResult conformal_sphere_map(const SurfaceMesh& mesh, const ConformalOptions& opt) {
+ConformalResult conformal_detail::sphere_map(const SurfaceMesh& mesh, const ConformalOptions& opt,
+                                             bool topology_checked) {
   const auto t0 = Clock::now();
-  validate(mesh, "conformal map input");
-  check_conformal_topology(conformal_topology(mesh), ConformalTarget::Sphere);
+  if (!topology_checked) {
+    validate(mesh, "conformal map input");
+    check_conformal_topology(conformal_topology(mesh), ConformalTarget::Sphere);
+  }
   ConformalResult res;
   res.target = ConformalTarget::Sphere;
   const int nv = mesh.num_vertices();
@@ -87,6 +120,7 @@ ConformalResult conformal_sphere_map(const SurfaceMesh& mesh, const ConformalOpt
   FlowWorkspace workspace(opt.solver);
   fo.tolerance = opt.curvature_tolerance;
   fo.max_iterations = opt.max_newton_iterations;
+  fo.cg_before_refactor = true;
   const FlowStats st = solve_flow(T, target, fixed, fo, workspace);
   res.newton_iterations = st.iterations;
   res.intrinsic_flips = T.total_flips();
@@ -136,12 +170,13 @@ ConformalResult conformal_sphere_map(const SurfaceMesh& mesh, const ConformalOpt
   const bool three = opt.three_points[0] >= 0 && opt.three_points[1] >= 0 && opt.three_points[2] >= 0;
   if (opt.balance || three) {
     // Balancing first (also a good conditioning for the three-point map).
+    StepScale scale1;
     for (int it = 0; it < 500; ++it) {
       const Vec3L c = centroid();
       long double r = c.norm();
       if (r < 1e-16L) break;
       const Vec3L dir = c / r;
-      r = std::min<long double>(r, 0.9L);
+      r = std::min<long double>(scale1.next(c) * r, 0.9L);
       Mobius R, Rinv;
       if (dir.z() > 1 - 1e-12L) {
         R = Mobius{Complex(0, 0), Complex(1, 0), Complex(1, 0), Complex(0, 0)};
@@ -221,6 +256,7 @@ ConformalResult conformal_sphere_map(const SurfaceMesh& mesh, const ConformalOpt
     if (qs.fold_free && qs.iterations > 0 && opt.balance) {
       // x ↦ T_a(x) = (1 − |a|²)(x − a)/|x − a|² − a (ball automorphism restricted to S²)
       // moves the mass near a away from it; |T_a'(x)| = (1 − |a|²)/|x − a|².
+      StepScale scale2;
       for (int it = 0; it < 100; ++it) {
         Vec3L c = Vec3L::Zero();
         for (int v = 0; v < nv; ++v)
@@ -228,7 +264,8 @@ ConformalResult conformal_sphere_map(const SurfaceMesh& mesh, const ConformalOpt
         c /= wsum;
         const long double r = c.norm();
         if (r < 1e-16L) break;
-        const Vec3L a = r > 0.9L ? Vec3L(c * (0.9L / r)) : c;
+        const long double ra = scale2.next(c) * r;
+        const Vec3L a = c * (std::min(ra, 0.9L) / r);
         const long double a2 = a.squaredNorm();
         for (int v = 0; v < nv; ++v) {
           const Vec3L x = res.image.row(v).transpose().cast<long double>();
@@ -270,6 +307,10 @@ ConformalResult conformal_sphere_map(const SurfaceMesh& mesh, const ConformalOpt
         "stay exact)");
   res.seconds = seconds_since(t0);
   return res;
+}
+
+ConformalResult conformal_sphere_map(const SurfaceMesh& mesh, const ConformalOptions& options) {
+  return conformal_detail::sphere_map(mesh, options, false);
 }
 
 }  // namespace brenier

@@ -1,0 +1,67 @@
+// Simplicial LDLᵀ with column-parallel solves.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "parallel_ldlt.h"
+
+#include <Eigen/SparseCholesky>
+#include <string>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+namespace brenier::conformal_detail {
+
+struct ParallelLdlt::Impl {
+  Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower> ldlt;
+};
+
+ParallelLdlt::ParallelLdlt() : impl_(std::make_unique<Impl>()) {}
+ParallelLdlt::~ParallelLdlt() = default;
+ParallelLdlt::ParallelLdlt(ParallelLdlt&&) noexcept = default;
+ParallelLdlt& ParallelLdlt::operator=(ParallelLdlt&&) noexcept = default;
+
+Status ParallelLdlt::factorize(const SparseMatrix& A) {
+  factorized_ = false;
+  if (A.rows() != A.cols() || A.rows() == 0)
+    return Status::failure("LDLT: matrix is empty or not square");
+  auto& ldlt = impl_->ldlt;
+  ldlt.compute(A);
+  if (ldlt.info() != Eigen::Success)
+    return Status::failure("matrix is not positive definite: LDLT hit a zero pivot");
+  const VectorXd& D = ldlt.vectorD();
+  for (Index k = 0; k < D.size(); ++k)
+    if (!(D(k) > 0))
+      return Status::failure("matrix is not positive definite: LDLT pivot " + std::to_string(k) +
+                             " (in the fill-reducing order) is " + std::to_string(D(k)));
+  factorized_ = true;
+  return Status::success();
+}
+
+Status ParallelLdlt::solve(const Eigen::Ref<const Eigen::MatrixXd>& b, Eigen::MatrixXd& x) const {
+  if (!factorized_) return Status::failure("LDLT solve: no valid factorization");
+  const auto& ldlt = impl_->ldlt;
+  if (b.rows() != ldlt.rows()) return Status::failure("LDLT solve: size mismatch");
+  if (!b.allFinite()) return Status::failure("LDLT solve: right-hand side is not finite");
+  x.resize(b.rows(), b.cols());
+  if (b.cols() <= 2) {
+    x = ldlt.solve(b);
+  } else {
+    // a few columns per task; each solve only reads the factor
+    tbb::parallel_for(tbb::blocked_range<Index>(0, b.cols(), 4), [&](const tbb::blocked_range<Index>& r) {
+      const Index c0 = r.begin(), nc = r.end() - r.begin();
+      x.middleCols(c0, nc) = ldlt.solve(b.middleCols(c0, nc));
+    });
+  }
+  if (!x.allFinite()) return Status::failure("LDLT solve: solution is not finite");
+  return Status::success();
+}
+
+Status ParallelLdlt::solve(const Eigen::Ref<const VectorXd>& b, VectorXd& x) const {
+  if (!factorized_) return Status::failure("LDLT solve: no valid factorization");
+  if (b.rows() != impl_->ldlt.rows()) return Status::failure("LDLT solve: size mismatch");
+  if (!b.allFinite()) return Status::failure("LDLT solve: right-hand side is not finite");
+  x = impl_->ldlt.solve(b);
+  if (!x.allFinite()) return Status::failure("LDLT solve: solution is not finite");
+  return Status::success();
+}
+
+}  // namespace brenier::conformal_detail
