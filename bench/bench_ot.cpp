@@ -1,10 +1,13 @@
 // Benchmark of planar semi-discrete OT in the unit disk: N targets with non-uniform masses,
 // iterations, seconds, peak memory, and the solve time over one power-diagram construction.
-// Then 1e5 targets from a 1:1000-contrast density to 1e-9, and the sphere (uniform measure
-// on S²) with 1e5 targets.
+// Then 1e5 targets from a 1:1000-contrast density to 1e-9, the sphere (uniform measure on
+// S²) with 1e5 targets, and a spherical triangulation with a per-triangle density (4:1
+// between the hemispheres) beside the same mesh with density 1.
 // Usage: bench_ot [--large] [--tol T] [--n N[,N...]] [--contrast-n C] [--sphere-n M]
+//                 [--sphere-mesh-n K] [--sphere-mesh-levels L]
 // (default N = 1e3, 1e4, 1e5; --large adds 1e6; --n runs the listed planar sizes, --n -1
-// none; --contrast-n / --sphere-n 0 skip those cases).
+// none; --contrast-n / --sphere-n / --sphere-mesh-n 0 skip those cases; the mesh is the
+// octahedron subdivided L times, default K = 2000 targets on L = 5: 8192 triangles).
 // JSON on stdout.
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include <chrono>
@@ -33,7 +36,7 @@ int main(int argc, char** argv) {
   bool large = false;
   double tol = 1e-6;
   std::vector<int> only;
-  int sphere_n = 100000, contrast_n = 100000;
+  int sphere_n = 100000, contrast_n = 100000, sphere_mesh_n = 2000, sphere_mesh_levels = 5;
   for (int k = 1; k < argc; ++k) {
     if (!std::strcmp(argv[k], "--large")) large = true;
     else if (!std::strcmp(argv[k], "--tol") && k + 1 < argc) tol = std::atof(argv[++k]);
@@ -43,6 +46,10 @@ int main(int argc, char** argv) {
     }
     else if (!std::strcmp(argv[k], "--sphere-n") && k + 1 < argc) sphere_n = std::atoi(argv[++k]);
     else if (!std::strcmp(argv[k], "--contrast-n") && k + 1 < argc) contrast_n = std::atoi(argv[++k]);
+    else if (!std::strcmp(argv[k], "--sphere-mesh-n") && k + 1 < argc)
+      sphere_mesh_n = std::atoi(argv[++k]);
+    else if (!std::strcmp(argv[k], "--sphere-mesh-levels") && k + 1 < argc)
+      sphere_mesh_levels = std::atoi(argv[++k]);
   }
   std::vector<int> sizes{1000, 10000, 100000};
   if (large) sizes.push_back(1000000);
@@ -202,6 +209,64 @@ int main(int argc, char** argv) {
     std::cerr << "bench_ot: sphere n = " << n << ": " << R.iterations << " iterations, " << t_solve
               << " s, ratio " << t_solve / t_diag << "\n";
     out["sphere"] = run;
+  }
+  if (sphere_mesh_n > 0) {
+    // Spherical triangulation, density 4 on the northern hemisphere and 1 on the southern
+    // (a jump along the equator), n targets uniform on S² with masses U(0.5, 1.5); the same
+    // mesh with density 1 for comparison.
+    const int n = sphere_mesh_n;
+    Points3 V;
+    Triangles F;
+    subdivided_octahedron(sphere_mesh_levels, V, F);
+    VectorXd rho(F.rows());
+    for (Index t = 0; t < F.rows(); ++t)
+      rho[t] = V(F(t, 0), 2) + V(F(t, 1), 2) + V(F(t, 2), 2) > 0 ? 4.0 : 1.0;
+    std::mt19937 rng(41);
+    std::normal_distribution<double> N(0, 1);
+    std::uniform_real_distribution<double> U01(0, 1);
+    Points3 y(n, 3);
+    VectorXd nu(n);
+    for (int i = 0; i < n; ++i) {
+      Eigen::Vector3d v(N(rng), N(rng), N(rng));
+      y.row(i) = v.normalized().transpose();
+      nu[i] = 0.5 + U01(rng);
+    }
+    nlohmann::json mesh_runs = nlohmann::json::array();
+    for (const bool uneven : {false, true}) {
+      const SphericalDomain dom =
+          uneven ? SphericalDomain::triangulated(V, F, rho) : SphericalDomain::triangulated(V, F);
+      OtSolveTimes t;
+      t.one_diagram = t.one_diagram_cpu = t.one_evaluation = INFINITY;
+      for (int r = 0; r < 2; ++r) {
+        const double t0 = now(), c0 = cpu_now();
+        const auto C = compute_spherical_power_cells(dom, y, VectorXd::Zero(n));
+        t.one_evaluation = std::min(t.one_evaluation, now() - t0);
+        t.one_diagram_cpu = std::min(t.one_diagram_cpu, cpu_now() - c0);  // evaluation CPU
+        t.one_diagram = std::min(t.one_diagram, C.diagram_seconds);
+      }
+      SemiDiscreteOtOptions o;
+      o.tolerance = tol;
+      const double t0 = now(), c0 = cpu_now();
+      const auto R = solve_spherical_ot(dom, y, nu, o);
+      t.solve = now() - t0;
+      t.solve_cpu = cpu_now() - c0;
+      nlohmann::json run = ot_run_json(n, R, dom.measure(), t);
+      // Here the CPU reference is one full evaluation (diagram + cells on the mesh).
+      run.erase("one_diagram_cpu_seconds");
+      run.erase("ratio_solve_to_one_diagram_cpu");
+      run["one_evaluation_cpu_seconds"] = t.one_diagram_cpu;
+      run["ratio_solve_to_one_evaluation_cpu"] = t.solve_cpu / t.one_diagram_cpu;
+      run["density"] = uneven ? "4 (z > 0) : 1 (z < 0)" : "1";
+      run["triangles"] = F.rows();
+      run["cholmod_factorizations"] = R.factorizations;
+      run["preconditioned_cg_iterations"] = R.cg_iterations;
+      run["continuation_stages"] = R.continuation_stages;
+      std::cerr << "bench_ot: sphere mesh (" << (uneven ? "4:1" : "uniform") << ") n = " << n
+                << ": " << R.iterations << " iterations, " << R.diagrams << " diagrams, "
+                << t.solve << " s\n";
+      mesh_runs.push_back(run);
+    }
+    out["sphere_mesh"] = mesh_runs;
   }
   std::cout << out.dump(2) << '\n';
   return 0;

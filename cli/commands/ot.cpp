@@ -121,6 +121,8 @@ nlohmann::json report_json(const OtArgs& a, double domain_measure, const Result&
   j["diagram_seconds"] = R.diagram_seconds;
   j["diagrams_built"] = R.diagrams;
   j["start"] = R.start;
+  if constexpr (requires { R.continuation_stages; })
+    j["density_continuation_stages"] = R.continuation_stages;
   j["transport_cost"] = R.cost;
   j["weight_convention"] = weight_convention;
   nlohmann::json h = nlohmann::json::array();

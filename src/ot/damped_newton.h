@@ -280,6 +280,21 @@ NewtonFigures damped_newton(const VectorXd& nu, VectorXd& w, Cells& cells, Evalu
   return F;
 }
 
+/// Adds the counts and times of a later Newton run G (a continuation stage) to `total`; the
+/// histories are concatenated (G's start entry dropped when `total` has one already).
+/// Status and errors are left to the caller.
+inline void add_figures(NewtonFigures& total, const NewtonFigures& G) {
+  total.iterations += G.iterations;
+  total.linear_seconds += G.linear_seconds;
+  total.analyze_seconds += G.analyze_seconds;
+  total.factorize_seconds += G.factorize_seconds;
+  total.factorizations += G.factorizations;
+  total.cg_iterations += G.cg_iterations;
+  total.history.insert(total.history.end(),
+                       G.history.begin() + (total.history.empty() || G.history.empty() ? 0 : 1),
+                       G.history.end());
+}
+
 /// Copies the converged state and the Newton figures into a solver result (planar or
 /// spherical: both carry the same fields).
 template <class Result, class Cells>

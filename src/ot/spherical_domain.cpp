@@ -3,7 +3,9 @@
 #include "brenier/ot/spherical_domain.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -109,6 +111,27 @@ SphericalDomain SphericalDomain::triangulated(const Points3& V, const Triangles&
   return d;
 }
 
+SphericalDomain SphericalDomain::with_density(const VectorXd& density) const {
+  const std::string what = "spherical triangulation: ";
+  if (kind_ != Kind::Triangulated || density.size() != F_.rows())
+    throw InputError(what + std::to_string(density.size()) + " density values for " +
+                     std::to_string(F_.rows()) + " triangles");
+  SphericalDomain d = *this;
+  d.density_ = density;
+  double meas = 0, comp = 0;  // Kahan sum
+  for (Index t = 0; t < F_.rows(); ++t) {
+    if (!(density[t] >= 0) || !std::isfinite(density[t]))
+      throw InputError(what + "triangle " + std::to_string(t) + " has an invalid density " +
+                       std::to_string(density[t]));
+    const double x = density[t] * area_[t] - comp, s = meas + x;
+    comp = (s - meas) - x;
+    meas = s;
+  }
+  d.measure_ = meas;
+  if (!(d.measure_ > 0)) throw InputError(what + "total measure is zero");
+  return d;
+}
+
 Index SphericalDomain::locate(const Vector3d& x, Index start) const {
   const Index m = F_.rows();
   if (m == 0) return -1;
@@ -139,6 +162,40 @@ Index SphericalDomain::locate(const Vector3d& x, Index start) const {
     }
   }
   return best;
+}
+
+void subdivided_octahedron(int levels, Points3& V, Triangles& F) {
+  std::vector<Vector3d> v{{1, 0, 0}, {0, 1, 0}, {-1, 0, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  std::vector<std::array<int, 3>> f;
+  for (int k = 0; k < 4; ++k) {
+    f.push_back({k, (k + 1) % 4, 4});
+    f.push_back({(k + 1) % 4, k, 5});
+  }
+  for (int l = 0; l < levels; ++l) {
+    std::map<std::pair<int, int>, int> mid;
+    auto midpoint = [&](int a, int b) {
+      const auto key = std::minmax(a, b);
+      const auto it = mid.find(key);
+      if (it != mid.end()) return it->second;
+      v.push_back((v[a] + v[b]).normalized());
+      return mid[key] = static_cast<int>(v.size()) - 1;
+    };
+    std::vector<std::array<int, 3>> g;
+    g.reserve(4 * f.size());
+    for (const auto& t : f) {
+      const int ab = midpoint(t[0], t[1]), bc = midpoint(t[1], t[2]), ca = midpoint(t[2], t[0]);
+      g.push_back({t[0], ab, ca});
+      g.push_back({ab, t[1], bc});
+      g.push_back({ca, bc, t[2]});
+      g.push_back({ab, bc, ca});
+    }
+    f.swap(g);
+  }
+  V.resize(static_cast<Index>(v.size()), 3);
+  for (std::size_t i = 0; i < v.size(); ++i) V.row(static_cast<Index>(i)) = v[i].transpose();
+  F.resize(static_cast<Index>(f.size()), 3);
+  for (std::size_t t = 0; t < f.size(); ++t)
+    F.row(static_cast<Index>(t)) << f[t][0], f[t][1], f[t][2];
 }
 
 }  // namespace brenier

@@ -552,6 +552,55 @@ SphericalPowerCells spherical_cells(const SphericalDomain& domain, const Points3
   return R;
 }
 
+/// Density continuation (solve_spherical_ot): stage tolerance and iteration limit, and the
+/// densities of the stages (none when the source is uniform or its densities differ by
+/// less than kContinuationContrast).
+constexpr double kContinuationContrast = 2, kStageTolerance = 0.3;
+constexpr int kStageIterations = 20;
+
+std::vector<VectorXd> continuation_densities(const SphericalDomain& domain, Index targets) {
+  std::vector<VectorXd> out;
+  if (domain.kind() != SphericalDomain::Kind::Triangulated) return out;
+  const VectorXd& rho = domain.triangle_density();
+  const Index m = rho.size();
+  double lo = INFINITY, hi = 0;
+  for (Index t = 0; t < m; ++t)
+    if (rho[t] > 0) lo = std::min(lo, rho[t]), hi = std::max(hi, rho[t]);
+  const bool some_zero = (rho.array() <= 0).any();
+  if (!(hi > 0) || (!some_zero && hi < kContinuationContrast * lo)) return out;
+  // Centroid spacing d̄ of edge-adjacent triangles.
+  const Points3& V = domain.vertices();
+  const Triangles& F = domain.triangles();
+  const Triangles& A = domain.adjacency();
+  Points3 c(m, 3);
+  for (Index t = 0; t < m; ++t)
+    c.row(t) = (V.row(F(t, 0)) + V.row(F(t, 1)) + V.row(F(t, 2))).normalized();
+  double dsum = 0;
+  for (Index t = 0; t < m; ++t)
+    for (int k = 0; k < 3; ++k) dsum += (c.row(t) - c.row(A(t, k))).norm();
+  const double dbar = dsum / (3.0 * m);
+  const double spacing = std::sqrt(4 * M_PI / static_cast<double>(std::max<Index>(targets, 1)));
+  std::vector<double> widths;
+  for (double eps = 0.3; eps >= 0.5 * dbar && eps >= 0.25 * spacing; eps /= 3)
+    widths.push_back(eps);
+  // Lazy random walk ρ ← ½ρ + ⅙Σ_adjacent ρ: after k steps a spread of about d̄√k / 2 per
+  // direction; the widest stage first.
+  VectorXd cur = rho, nxt(m);
+  int done = 0;
+  std::vector<VectorXd> by_width;
+  for (auto it = widths.rbegin(); it != widths.rend(); ++it) {
+    const int steps = static_cast<int>(std::ceil(4 * (*it / dbar) * (*it / dbar)));
+    for (; done < steps; ++done) {
+      for (Index t = 0; t < m; ++t)
+        nxt[t] = 0.5 * cur[t] + (cur[A(t, 0)] + cur[A(t, 1)] + cur[A(t, 2)]) / 6;
+      cur.swap(nxt);
+    }
+    by_width.push_back(cur);
+  }
+  out.assign(by_width.rbegin(), by_width.rend());
+  return out;
+}
+
 }  // namespace
 
 SphericalPowerCells compute_spherical_power_cells(const Points3& y, const VectorXd& w) {
@@ -599,8 +648,9 @@ SphericalOtResult solve_spherical_ot(const SphericalDomain& domain, const Points
   const VectorXd nu = masses * R.mass_scale;
   R.target_mass = nu;
   bool trial = false;  // Newton trials with a hidden target are rejected unintegrated
+  const SphericalDomain* source = &domain;  // the density continuation's stage
   auto evaluate = [&](const VectorXd& ww) {
-    SphericalPowerCells c = spherical_cells(domain, y, ww, trial);
+    SphericalPowerCells c = spherical_cells(*source, y, ww, trial);
     R.diagram_seconds += c.diagram_seconds;
     R.integration_seconds += c.integration_seconds;
     ++R.diagrams;
@@ -617,9 +667,48 @@ SphericalOtResult solve_spherical_ot(const SphericalDomain& domain, const Points
                                     : ""),
           t_start))
     return R;
+  detail::NewtonFigures total;
+  bool continued = false;
+  if (opt.initial_weights.size() != n) {
+    for (const VectorXd& rho : continuation_densities(domain, n)) {
+      const SphericalDomain stage = domain.with_density(rho);
+      source = &stage;
+      trial = false;
+      SphericalPowerCells cs = evaluate(w);
+      if (cs.empty_cells > 0) break;
+      SemiDiscreteOtOptions so = opt;
+      so.tolerance = std::max(opt.tolerance, kStageTolerance);
+      so.max_iterations = std::min(opt.max_iterations, kStageIterations);
+      trial = true;
+      VectorXd ws = w;
+      const detail::NewtonFigures G = detail::damped_newton(
+          VectorXd(masses * (stage.measure() / masses.sum())), ws, cs, evaluate, so, t_start);
+      ++R.continuation_stages;
+      detail::add_figures(total, G);
+      if (G.iterations > 0) {
+        w = std::move(ws);
+        continued = true;
+      }
+    }
+    source = &domain;
+    if (continued) {
+      trial = false;
+      cells = evaluate(w);
+      if (cells.empty_cells > 0) {  // cannot happen with positive densities; be safe
+        w.setZero();
+        cells = evaluate(w);
+      }
+      R.start += " + density continuation";
+    }
+  }
   trial = true;
   const detail::NewtonFigures F = detail::damped_newton(nu, w, cells, evaluate, opt, t_start);
-  detail::fill_result(R, w, cells, F, t_start);
+  detail::add_figures(total, F);
+  total.status = F.status;
+  total.err = F.err;
+  R.analyze_seconds = total.analyze_seconds;
+  R.factorize_seconds = total.factorize_seconds;
+  detail::fill_result(R, w, cells, total, t_start);
   return R;
 }
 

@@ -12,44 +12,14 @@
 #include <vector>
 
 #include "brenier/core/types.h"
+#include "brenier/ot/spherical_domain.h"
 #include "brenier/ot/planar_domain.h"
 
 namespace brenier::test {
 
-/// Spherical triangulation: the octahedron with each face split `levels` times into four
-/// (midpoints pushed to S²): 8·4^levels triangles, outward, the equator made of edges (so a
-/// density per hemisphere is exactly piecewise constant on the triangles).
-inline void octasphere(int levels, Points3& V, Triangles& F) {
-  std::vector<Eigen::Vector3d> v{{1, 0, 0}, {0, 1, 0}, {-1, 0, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
-  std::vector<std::array<int, 3>> f;
-  for (int k = 0; k < 4; ++k) {
-    f.push_back({k, (k + 1) % 4, 4});
-    f.push_back({(k + 1) % 4, k, 5});
-  }
-  for (int l = 0; l < levels; ++l) {
-    std::map<std::pair<int, int>, int> mid;
-    auto midpoint = [&](int a, int b) {
-      const auto key = std::minmax(a, b);
-      const auto it = mid.find(key);
-      if (it != mid.end()) return it->second;
-      v.push_back((v[a] + v[b]).normalized());
-      return mid[key] = static_cast<int>(v.size()) - 1;
-    };
-    std::vector<std::array<int, 3>> g;
-    for (const auto& t : f) {
-      const int ab = midpoint(t[0], t[1]), bc = midpoint(t[1], t[2]), ca = midpoint(t[2], t[0]);
-      g.push_back({t[0], ab, ca});
-      g.push_back({ab, t[1], bc});
-      g.push_back({ca, bc, t[2]});
-      g.push_back({ab, bc, ca});
-    }
-    f.swap(g);
-  }
-  V.resize(v.size(), 3);
-  for (std::size_t i = 0; i < v.size(); ++i) V.row(i) = v[i].transpose();
-  F.resize(f.size(), 3);
-  for (std::size_t t = 0; t < f.size(); ++t) F.row(t) << f[t][0], f[t][1], f[t][2];
-}
+/// Spherical triangulation: the subdivided octahedron of spherical_domain.h (8·4^levels
+/// triangles, outward, the equator made of edges).
+inline void octasphere(int levels, Points3& V, Triangles& F) { subdivided_octahedron(levels, V, F); }
 
 /// Density `north` on the triangles of z > 0, `south` on the others.
 inline VectorXd hemisphere_density(const Points3& V, const Triangles& F, double north, double south) {

@@ -271,6 +271,60 @@ TEST(SphericalMeshOt, TwoLevelDensityMatchesTargetsByIndependentQuadrature) {
   EXPECT_LT(worst, 1e-9);
 }
 
+TEST(SphericalMeshOt, DensityJumpConvergesByContinuationInFewIterations) {
+  // Density 4 on the northern hemisphere, 1 on the southern: a jump along the equator. From
+  // w = 0 the full Newton step hides hundreds of cells and damped Newton alone needs ~20
+  // iterations and ~4 diagrams per iteration; the density continuation keeps it close to
+  // the uniform case.
+  Points3 V;
+  Triangles F;
+  octasphere(4, V, F);  // 2048 triangles
+  const VectorXd rho = hemisphere_density(V, F, 4, 1);
+  const auto D = SphericalDomain::triangulated(V, F, rho);
+  std::mt19937 rng(41);
+  const int n = 500;
+  const Points3 y = random_on_sphere(n, rng);
+  std::uniform_real_distribution<double> U(0.5, 1.5);
+  VectorXd nu(n);
+  for (auto& v : nu) v = U(rng);
+  SemiDiscreteOtOptions o;
+  o.tolerance = 1e-9;
+  const auto R = solve_spherical_ot(D, y, nu, o);
+  const auto Ru = solve_spherical_ot(SphericalDomain::triangulated(V, F), y, nu, o);
+  ASSERT_TRUE(R.status.ok) << R.status.message;
+  ASSERT_TRUE(Ru.status.ok) << Ru.status.message;
+  std::printf("  4:1 jump, n = %d: %d iterations, %d diagrams, %d stages (density 1: %d "
+              "iterations, %d diagrams)\n",
+              n, R.iterations, R.diagrams, R.continuation_stages, Ru.iterations, Ru.diagrams);
+  EXPECT_GE(R.continuation_stages, 1);
+  EXPECT_EQ(Ru.continuation_stages, 0);
+  EXPECT_LE(R.iterations, Ru.iterations + 8);
+  EXPECT_LE(R.diagrams, 3 * Ru.diagrams);
+  // Masses recomputed from the weights alone, against the targets and the total.
+  const auto C = compute_spherical_power_cells(D, y, R.weights);
+  double worst = 0;
+  for (Index i = 0; i < n; ++i)
+    worst = std::max(worst, std::abs(C.mass[i] - R.target_mass[i]) / R.target_mass[i]);
+  EXPECT_LE(worst, 1e-9);
+  EXPECT_NEAR(R.target_mass.sum(), 10 * M_PI, 1e-12 * 10 * M_PI);
+  EXPECT_LT(std::abs(compensated_sum(C.mass) - D.measure()) / D.measure(), 1e-13);
+}
+
+TEST(SphericalDomain, WithDensityKeepsTheMeshAndRecomputesTheMeasure) {
+  Points3 V;
+  Triangles F;
+  octasphere(2, V, F);
+  const auto D = SphericalDomain::triangulated(V, F);
+  const VectorXd rho = hemisphere_density(V, F, 3, 1);
+  const auto D2 = D.with_density(rho);
+  EXPECT_NEAR(D2.measure(), 8 * M_PI, 1e-13 * 8 * M_PI);
+  EXPECT_EQ(D2.triangles(), D.triangles());
+  EXPECT_EQ(D2.triangle_density(), rho);
+  EXPECT_THROW(D.with_density(VectorXd::Ones(3)), InputError);
+  EXPECT_THROW(D.with_density(VectorXd::Zero(F.rows())), InputError);
+  EXPECT_THROW(D.with_density(-rho), InputError);
+}
+
 TEST(SphericalMeshOt, HessianMatchesFiniteDifferences) {
   Points3 V;
   Triangles F;

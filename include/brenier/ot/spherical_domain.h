@@ -26,6 +26,10 @@ class SphericalDomain {
   static SphericalDomain triangulated(const Points3& V, const Triangles& F,
                                       const VectorXd& density = VectorXd());
 
+  /// The same triangulation with another density (one value ≥ 0 per triangle; InputError
+  /// on a wrong size, a negative or non-finite value, or zero total measure).
+  SphericalDomain with_density(const VectorXd& density) const;
+
   Kind kind() const { return kind_; }
   /// μ(S²) = Σ density × spherical area (4π for the uniform measure).
   double measure() const { return measure_; }
@@ -53,5 +57,11 @@ class SphericalDomain {
   VectorXd density_, area_;
   Points3 edge_normal_;
 };
+
+/// A spherical triangulation for tests and benchmarks: the octahedron with each face split
+/// `levels` times into four, the new midpoints pushed to S² (4·4^levels + 2 vertices,
+/// 8·4^levels triangles, counter-clockwise seen from outside). The equator z = 0 is made of
+/// edges, so a density per hemisphere is exactly piecewise constant on the triangles.
+void subdivided_octahedron(int levels, Points3& V, Triangles& F);
 
 }  // namespace brenier

@@ -54,7 +54,13 @@ SphericalPowerCells compute_spherical_power_cells(const SphericalDomain& domain,
 /// The uniform measure.
 SphericalPowerCells compute_spherical_power_cells(const Points3& y, const VectorXd& weights);
 
-struct SphericalOtResult : OtResult3 {};
+struct SphericalOtResult : OtResult3 {
+  /// Stages of the density continuation before the wanted density (0 = direct Newton);
+  /// `iterations`, `history` (a stage's errors against that stage's masses), diagrams,
+  /// factorizations and CG iterations include theirs.
+  int continuation_stages = 0;
+  double analyze_seconds = 0, factorize_seconds = 0;  ///< parts of linear_seconds (CHOLMOD)
+};
 
 /// The source measure μ of `domain` to Σ νᵢ δ_{yᵢ}; masses scaled to total μ(S²) (4π for the
 /// uniform measure). Start w = 0 (spherical Voronoi: no empty cell for distinct targets and
@@ -64,6 +70,15 @@ struct SphericalOtResult : OtResult3 {};
 /// planar solver (damped_newton: KMT step rule, CHOLMOD then preconditioned CG); a trial
 /// step whose diagram hides a target is rejected without integrating its cells. Options as
 /// in the planar solver (coincident and keep_polygons are ignored).
+/// Density continuation (triangulated source whose densities differ by 2× or more, no
+/// initial_weights): a sharp density (a jump, a steep ramp) lets the full Newton step hide
+/// many cells and the damped steps stay short for many iterations (a 4:1 jump between the
+/// hemispheres, 2000 targets on 8192 triangles: 22 iterations, 85 diagrams from w = 0). The
+/// solve goes through the density smoothed over geodesic widths ε = 0.3, 0.1, 0.03, … (each
+/// ≥ half the mean spacing of the triangles' centroids and ≥ ¼ of the targets' spacing; lazy
+/// random-walk averaging over edge-adjacent triangles, 4(ε/d̄)² steps for centroid spacing
+/// d̄), each stage warm-started and solved to max(tolerance, 0.3), then the wanted density
+/// to the tolerance (same example: 11 iterations, 21 diagrams, to 5.7e-9).
 SphericalOtResult solve_spherical_ot(const SphericalDomain& domain, const Points3& targets,
                                      const VectorXd& masses,
                                      const SemiDiscreteOtOptions& options = {});
