@@ -4,18 +4,23 @@
 //   bench_volume [--models DIR] [--quick] [--scaling M1,M2,...] [--no-table] [--no-cg]
 //                [--only-sphere]   (table: generated ball and tetgen sphere only)
 //                [--only NAME,...] (real models to run, e.g. man,hand) [--no-generated]
-//                [--fast]          (table: harmonic and ACAP Laplacian-PCG: guarded and
-//                                   polished, guarded only, plain)
+//                [--fast]          (table: harmonic and ACAP with the multigrid solver:
+//                                   guarded and polished, guarded only, plain)
 //   bench_volume --omega-sweep MODEL [--codomain ball|cube]
 //                (only the ω sweep 0.1 … 0.9 of guarded ACAP on MODEL: "generated" for the
 //                 generated ball, else a libcgal-demo name such as bunny00)
-// --scaling runs the size sweep on generated balls (M half cells per axis, 6·(2M)³ tets: M = 28
-// gives 1.05M); --no-cg leaves Jacobi-CG out of it (slow on the largest sizes).
+// --scaling runs the size sweep on generated balls in a box (M half cells per axis, 6·(2M)³
+// tets: M = 28 gives 1.05M, M = 35 gives 2.06M; default 8,12,…,35): harmonic and ACAP with
+// the multigrid solver, beside (up to 1.1M tets) harmonic CHOLMOD and ACAP Laplacian-PCG
+// (--no-cholmod leaves them out) and Jacobi-CG (--no-cg leaves it out; slow on large sizes).
+// Each run reports wall and process CPU seconds and its own peak resident memory.
 // DIR holds the libcgal-demo meshes (default: $BRENIER_MESH_DIR/cgal, else
 // $XDG_CACHE_HOME/brenier/meshes/cgal, else ~/.cache/brenier/meshes/cgal).
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -113,7 +118,7 @@ json boundary_json(const BoundaryMap& b) {
           {"conflicts", b.conflicts}};
 }
 
-// fast: harmonic (CHOLMOD) and ACAP (Laplacian-PCG) with and without the inversion guard only.
+// fast: harmonic and ACAP (multigrid solver) with and without the inversion guard only.
 json table_entry(const std::string& name, const TetMesh& m, VolumeCodomain codomain,
                  SphereMethod sphere, bool with_cg, bool fast = false) {
   std::cerr << "  " << name << " in " << to_string(codomain) << " (" << m.num_vertices()
@@ -133,24 +138,25 @@ json table_entry(const std::string& name, const TetMesh& m, VolumeCodomain codom
     j["boundary_map_snap"] = boundary_json(map_boundary(m, codomain, bo));
   }
   if (fast) {
-    const auto h = run(m, b, VolumeMethod::Harmonic, VolumeSolver::Cholmod);
-    const auto a = run(m, b, VolumeMethod::Acap, VolumeSolver::LaplacianPcg);
-    const auto plain = run(m, b, VolumeMethod::Acap, VolumeSolver::LaplacianPcg, 0.5, false);
+    const auto h = run(m, b, VolumeMethod::Harmonic, VolumeSolver::Multigrid);
+    const auto a = run(m, b, VolumeMethod::Acap, VolumeSolver::Multigrid);
+    const auto plain = run(m, b, VolumeMethod::Acap, VolumeSolver::Multigrid, 0.5, false);
     const auto unpolished =
-        run(m, b, VolumeMethod::Acap, VolumeSolver::LaplacianPcg, 0.5, true, false);
+        run(m, b, VolumeMethod::Acap, VolumeSolver::Multigrid, 0.5, true, false);
     j["harmonic"] = quality(m, Tpos, h.image);
     j["acap"] = quality(m, Tpos, a.image);
     j["acap_unguarded"] = quality(m, Tpos, plain.image);
     j["acap_unpolished"] = quality(m, Tpos, unpolished.image);
-    j["seconds"] = {{"harmonic_cholmod", timing(h)},
-                    {"acap_laplacian_pcg", timing(a)},
-                    {"acap_unpolished_laplacian_pcg", timing(unpolished)},
-                    {"acap_unguarded_laplacian_pcg", timing(plain)}};
+    j["seconds"] = {{"harmonic_multigrid", timing(h)},
+                    {"acap_multigrid", timing(a)},
+                    {"acap_unpolished_multigrid", timing(unpolished)},
+                    {"acap_unguarded_multigrid", timing(plain)}};
     return j;
   }
   const auto h = run(m, b, VolumeMethod::Harmonic, VolumeSolver::Cholmod);
   const auto a = run(m, b, VolumeMethod::Acap, VolumeSolver::Cholmod);
   const auto apc = run(m, b, VolumeMethod::Acap, VolumeSolver::LaplacianPcg);
+  const auto amg = run(m, b, VolumeMethod::Acap, VolumeSolver::Multigrid);
   const auto es = run(m, b, VolumeMethod::ScaledRotation, VolumeSolver::Cholmod);
   const auto plain = run(m, b, VolumeMethod::Acap, VolumeSolver::Cholmod, 0.5, false);
   j["harmonic"] = quality(m, Tpos, h.image);
@@ -159,10 +165,13 @@ json table_entry(const std::string& name, const TetMesh& m, VolumeCodomain codom
   j["acap_laplacian_pcg"] = quality(m, Tpos, apc.image);
   j["es"] = quality(m, Tpos, es.image);
   j["es"]["iterations"] = es.es_iterations;
+  j["acap_multigrid"] = quality(m, Tpos, amg.image);
   j["acap_pcg_max_vertex_difference"] = (a.image - apc.image).cwiseAbs().maxCoeff();
+  j["acap_multigrid_max_vertex_difference"] = (a.image - amg.image).cwiseAbs().maxCoeff();
   j["seconds"] = {{"harmonic_cholmod", timing(h)},
                   {"acap_cholmod", timing(a)},
                   {"acap_laplacian_pcg", timing(apc)},
+                  {"acap_multigrid", timing(amg)},
                   {"es_cholmod", timing(es)}};
   if (with_cg) {
     const auto hcg = run(m, b, VolumeMethod::Harmonic, VolumeSolver::JacobiCg);
@@ -231,6 +240,27 @@ std::vector<std::string> parse_names(const std::string& s) {
   return out;
 }
 
+// The kernel's peak resident memory of this process (VmHWM), and its reset (Linux; elsewhere
+// the process peak from getrusage, which cannot be reset).
+void reset_peak_memory() {
+  if (std::FILE* f = std::fopen("/proc/self/clear_refs", "w")) {
+    std::fputs("5", f);
+    std::fclose(f);
+  }
+}
+double peak_memory_mb() {
+  if (std::FILE* f = std::fopen("/proc/self/status", "r")) {
+    char line[256];
+    while (std::fgets(line, sizeof line, f))
+      if (std::strncmp(line, "VmHWM:", 6) == 0) {
+        std::fclose(f);
+        return std::atof(line + 6) / 1024.0;
+      }
+    std::fclose(f);
+  }
+  return bench::peak_rss_mb();
+}
+
 std::vector<int> parse_list(const std::string& s) {
   std::vector<int> out;
   std::stringstream ss(s);
@@ -244,17 +274,18 @@ std::vector<int> parse_list(const std::string& s) {
 int main(int argc, char** argv) {
   fs::path dir = bench::mesh_dir();
   bool quick = false, table = true, only_sphere = false, fast = false, generated = true,
-       with_cg = true;
+       with_cg = true, with_cholmod = true;
   std::string sweep_model;
   VolumeCodomain sweep_codomain = VolumeCodomain::Ball;
   std::vector<std::string> only;
-  std::vector<int> scaling = {8, 12, 16, 20, 24, 28};
+  std::vector<int> scaling = {8, 12, 16, 20, 24, 28, 32, 35};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--models" && i + 1 < argc) dir = argv[++i];
     else if (a == "--quick") quick = true;
     else if (a == "--no-table") table = false;
     else if (a == "--no-cg") with_cg = false;
+    else if (a == "--no-cholmod") with_cholmod = false;
     else if (a == "--omega-sweep" && i + 1 < argc) sweep_model = argv[++i];
     else if (a == "--codomain" && i + 1 < argc) {
       const std::string c = argv[++i];
@@ -360,34 +391,48 @@ int main(int argc, char** argv) {
       const TetMesh ball = make_tet_ball({m, 1.0});
       std::cerr << "scaling m=" << m << " (" << ball.num_vertices() << " V, " << ball.num_tets()
                 << " T)\n";
+      const double cb = bench::cpu_now();
       const BoundaryMap b = map_boundary(ball, VolumeCodomain::Cube);
-      json row = {{"half_cells", m}, {"vertices", ball.num_vertices()}, {"tets", ball.num_tets()}};
-      // Process CPU seconds beside the wall-clock ones (the machine may be shared).
-      const double c0 = bench::cpu_now();
-      const auto h = run(ball, b, VolumeMethod::Harmonic, VolumeSolver::Cholmod);
-      const double c1 = bench::cpu_now();
-      const auto apc = run(ball, b, VolumeMethod::Acap, VolumeSolver::LaplacianPcg);
-      const double c2 = bench::cpu_now();
-      row["harmonic_cholmod"] = timing(h);
-      row["harmonic_cholmod"]["cpu_seconds"] = c1 - c0;
-      row["acap_laplacian_pcg"] = timing(apc);
-      row["acap_laplacian_pcg"]["cpu_seconds"] = c2 - c1;
-      row["acap_laplacian_pcg_over_harmonic_cholmod_cpu"] = (c2 - c1) / (c1 - c0);
-      if (ball.num_tets() <= 250000) {
-        const auto a = run(ball, b, VolumeMethod::Acap, VolumeSolver::Cholmod);
-        row["acap_cholmod"] = timing(a);
-        row["acap_over_harmonic_cholmod"] = a.seconds / h.seconds;
+      json row = {{"half_cells", m}, {"vertices", ball.num_vertices()}, {"tets", ball.num_tets()},
+                  {"boundary_map_seconds", b.seconds},
+                  {"boundary_map_cpu_seconds", bench::cpu_now() - cb}};
+      // Process CPU seconds beside the wall-clock ones (the machine may be shared), and the
+      // peak resident memory of each run (the kernel's high-water mark, reset before it).
+      auto timed = [&](const char* key, VolumeMethod method, VolumeSolver solver) {
+        reset_peak_memory();
+        const double c0 = bench::cpu_now();
+        VolumeMapResult r = run(ball, b, method, solver);
+        const double c1 = bench::cpu_now();
+        row[key] = timing(r);
+        row[key]["cpu_seconds"] = c1 - c0;
+        row[key]["peak_memory_mb"] = peak_memory_mb();
+        return std::pair{std::move(r), c1 - c0};
+      };
+      const auto [h, hc] = timed("harmonic_multigrid", VolumeMethod::Harmonic, VolumeSolver::Multigrid);
+      const auto [a, ac] = timed("acap_multigrid", VolumeMethod::Acap, VolumeSolver::Multigrid);
+      row["acap_over_harmonic_multigrid_cpu"] = ac / hc;
+      row["acap_over_harmonic_multigrid"] = a.seconds / h.seconds;
+      if (with_cholmod && ball.num_tets() <= 1100000) {
+        const auto [hch, hchc] =
+            timed("harmonic_cholmod", VolumeMethod::Harmonic, VolumeSolver::Cholmod);
+        const auto [apc, apcc] =
+            timed("acap_laplacian_pcg", VolumeMethod::Acap, VolumeSolver::LaplacianPcg);
+        row["acap_laplacian_pcg_over_harmonic_cholmod_cpu"] = apcc / hchc;
+        row["harmonic_cholmod_over_multigrid_cpu"] = hchc / hc;
+        row["acap_laplacian_pcg_over_multigrid_cpu"] = apcc / ac;
+        row["acap_multigrid_max_vertex_difference"] =
+            (a.image - apc.image).cwiseAbs().maxCoeff();
+        if (ball.num_tets() <= 250000) {
+          const auto [acd, acdc] = timed("acap_cholmod", VolumeMethod::Acap, VolumeSolver::Cholmod);
+          row["acap_over_harmonic_cholmod"] = acd.seconds / hch.seconds;
+        }
       }
       if (with_cg && ball.num_tets() <= 2500000) {
-        const auto hcg = run(ball, b, VolumeMethod::Harmonic, VolumeSolver::JacobiCg);
-        const auto acg = run(ball, b, VolumeMethod::Acap, VolumeSolver::JacobiCg);
-        row["harmonic_jacobi_cg"] = timing(hcg);
-        row["acap_jacobi_cg"] = timing(acg);
+        const auto [hcg, hcgc] =
+            timed("harmonic_jacobi_cg", VolumeMethod::Harmonic, VolumeSolver::JacobiCg);
+        const auto [acg, acgc] = timed("acap_jacobi_cg", VolumeMethod::Acap, VolumeSolver::JacobiCg);
         row["acap_over_harmonic_jacobi_cg"] = acg.seconds / hcg.seconds;
       }
-      row["acap_laplacian_pcg_over_harmonic_cholmod"] = apc.seconds / h.seconds;
-      // The process peak so far: sizes ascend, so this is the peak of the largest run yet.
-      row["peak_rss_mb"] = bench::peak_rss_mb();
       sc.push_back(row);
     }
     out["scaling"] = sc;

@@ -11,8 +11,13 @@
 #include <cmath>
 #include <limits>
 
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
 #include "brenier/core/error.h"
 #include "brenier/geometry/laplacian.h"
+#include "brenier/solve/multigrid.h"
 
 namespace brenier {
 
@@ -37,6 +42,7 @@ std::string_view to_string(VolumeSolver solver) {
     case VolumeSolver::Cholmod: return "cholmod";
     case VolumeSolver::JacobiCg: return "jacobi-cg";
     case VolumeSolver::LaplacianPcg: return "laplacian-pcg";
+    case VolumeSolver::Multigrid: return "multigrid";
   }
   return "?";
 }
@@ -45,8 +51,9 @@ VolumeSolver parse_volume_solver(std::string_view name) {
   if (name == "cholmod" || name == "direct") return VolumeSolver::Cholmod;
   if (name == "jacobi-cg" || name == "cg") return VolumeSolver::JacobiCg;
   if (name == "laplacian-pcg") return VolumeSolver::LaplacianPcg;
+  if (name == "multigrid" || name == "amg") return VolumeSolver::Multigrid;
   throw InputError("unknown solver '" + std::string(name) +
-                   "' (cholmod, jacobi-cg, laplacian-pcg)");
+                   "' (cholmod, jacobi-cg, laplacian-pcg, multigrid)");
 }
 
 namespace {
@@ -139,33 +146,6 @@ Partition make_partition(const TetMesh& mesh, const BoundaryMap& b) {
   return p;
 }
 
-// A_II and A_IB of a (block) matrix with `dim` dofs per vertex.
-void split(const SparseMatrix& A, const Partition& p, int dim, SparseMatrix& Aii,
-           SparseMatrix& Aib) {
-  std::vector<Triplet> ii, ib;
-  ii.reserve(A.nonZeros());
-  for (int c = 0; c < A.outerSize(); ++c) {
-    const Index vc = c / dim;
-    const int ac = c % dim;
-    for (SparseMatrix::InnerIterator it(A, c); it; ++it) {
-      const Index r = static_cast<Index>(it.row());
-      const Index vr = r / dim;
-      const int ar = r % dim;
-      if (p.fixed[vr]) continue;
-      const Index rr = dim * p.slot[vr] + ar;
-      const Index cc = dim * p.slot[vc] + ac;
-      if (p.fixed[vc])
-        ib.emplace_back(rr, cc, it.value());
-      else
-        ii.emplace_back(rr, cc, it.value());
-    }
-  }
-  Aii.resize(dim * p.ni, dim * p.ni);
-  Aii.setFromTriplets(ii.begin(), ii.end());
-  Aib.resize(dim * p.ni, dim * p.nb);
-  Aib.setFromTriplets(ib.begin(), ib.end());
-}
-
 // Solves A X = B column by column (CG, warm start X) or by one factorization.
 void solve_spd(const SparseMatrix& A, const Eigen::MatrixXd& B, Eigen::MatrixXd& X,
                const VolumeMapOptions& o, SolveFigures& fig, const char* what,
@@ -206,28 +186,287 @@ void solve_spd(const SparseMatrix& A, const Eigen::MatrixXd& B, Eigen::MatrixXd&
   fig.relative_residual = res;
 }
 
+template <class F>
+void for_range(Index n, Index grain, F&& f) {
+  if (n <= grain) {
+    f(Index{0}, n);
+    return;
+  }
+  tbb::parallel_for(tbb::blocked_range<Index>(0, n, grain),
+                    [&](const tbb::blocked_range<Index>& r) { f(r.begin(), r.end()); });
+}
+
+// Hat-function gradients and volumes of every source tet, computed once (in parallel).
+struct TetGeometry {
+  std::vector<Eigen::Matrix<double, 4, 3>> G;
+  std::vector<double> vol;
+  std::vector<char> ok;  // false: degenerate, left out everywhere
+};
+
+TetGeometry tet_geometry(const Points3& V, const Tetrahedra& T) {
+  const Index k = static_cast<Index>(T.rows());
+  TetGeometry g;
+  g.G.resize(k);
+  g.vol.resize(k);
+  g.ok.resize(k);
+  for_range(k, 4096, [&](Index b, Index e) {
+    for (Index t = b; t < e; ++t) g.ok[t] = tet_gradients(V, T, t, g.G[t], g.vol[t]);
+  });
+  return g;
+}
+
+// The interior vertex graph, shared by L_II and K_II: for each interior slot i the sorted
+// interior slots of its tet neighbours (i included) col[start[i] .. start[i+1]); the tets
+// around it as 4·t + (its local index) in vt[vt_start[i] ..); and for each tet and local
+// pair (a, b) the index in col of (row a, column b), −1 when either vertex is fixed.
+struct InteriorPattern {
+  std::vector<int> start, vt_start, vt, pos;
+  std::vector<Index> col;
+  Index degree(Index i) const { return start[i + 1] - start[i]; }
+};
+
+InteriorPattern interior_pattern(const TetMesh& mesh, const Partition& p) {
+  const Index k = mesh.num_tets(), ni = p.ni;
+  const Tetrahedra& T = mesh.T;
+  InteriorPattern pat;
+  pat.vt_start.assign(ni + 1, 0);
+  for (Index t = 0; t < k; ++t)
+    for (int a = 0; a < 4; ++a)
+      if (!p.fixed[T(t, a)]) ++pat.vt_start[p.slot[T(t, a)] + 1];
+  for (Index i = 0; i < ni; ++i) pat.vt_start[i + 1] += pat.vt_start[i];
+  pat.vt.resize(pat.vt_start[ni]);
+  {
+    std::vector<int> fill(pat.vt_start.begin(), pat.vt_start.end() - 1);
+    for (Index t = 0; t < k; ++t)
+      for (int a = 0; a < 4; ++a)
+        if (!p.fixed[T(t, a)]) pat.vt[fill[p.slot[T(t, a)]]++] = 4 * t + a;
+  }
+  auto row = [&](Index i, std::vector<Index>& buf) {
+    buf.clear();
+    for (int q = pat.vt_start[i]; q < pat.vt_start[i + 1]; ++q) {
+      const Index t = pat.vt[q] / 4;
+      for (int b = 0; b < 4; ++b)
+        if (!p.fixed[T(t, b)]) buf.push_back(p.slot[T(t, b)]);
+    }
+    std::sort(buf.begin(), buf.end());
+    buf.erase(std::unique(buf.begin(), buf.end()), buf.end());
+  };
+  tbb::enumerable_thread_specific<std::vector<Index>> scratch;
+  pat.start.assign(ni + 1, 0);
+  for_range(ni, 1024, [&](Index b, Index e) {
+    auto& buf = scratch.local();
+    for (Index i = b; i < e; ++i) {
+      row(i, buf);
+      pat.start[i + 1] = static_cast<int>(buf.size());
+    }
+  });
+  for (Index i = 0; i < ni; ++i) pat.start[i + 1] += pat.start[i];
+  pat.col.resize(pat.start[ni]);
+  for_range(ni, 1024, [&](Index b, Index e) {
+    auto& buf = scratch.local();
+    for (Index i = b; i < e; ++i) {
+      row(i, buf);
+      std::copy(buf.begin(), buf.end(), pat.col.begin() + pat.start[i]);
+    }
+  });
+  pat.pos.assign(16 * static_cast<std::size_t>(k), -1);
+  for_range(k, 4096, [&](Index b, Index e) {
+    for (Index t = b; t < e; ++t)
+      for (int a = 0; a < 4; ++a) {
+        if (p.fixed[T(t, a)]) continue;
+        const Index i = p.slot[T(t, a)];
+        const auto first = pat.col.begin() + pat.start[i], last = pat.col.begin() + pat.start[i + 1];
+        for (int c = 0; c < 4; ++c)
+          if (!p.fixed[T(t, c)])
+            pat.pos[16 * t + 4 * a + c] =
+                static_cast<int>(std::lower_bound(first, last, p.slot[T(t, c)]) - pat.col.begin());
+      }
+  });
+  return pat;
+}
+
+// L_II (the cotan Laplacian Σ_t V_t ∇φ_a·∇φ_b restricted to the interior) and
+// rhs = −L_IB X_B, gathered per interior vertex in parallel (column i of the symmetric
+// L_II is its row i).
+void assemble_laplacian_interior(const TetMesh& mesh, const Partition& p, const TetGeometry& g,
+                                 const InteriorPattern& pat, const Points3& Xb, SparseMatrix& Lii,
+                                 Eigen::MatrixXd& rhs) {
+  const Index ni = p.ni;
+  Lii.resize(ni, ni);
+  Lii.resizeNonZeros(static_cast<Index>(pat.col.size()));
+  std::copy(pat.start.begin(), pat.start.end(), Lii.outerIndexPtr());
+  std::copy(pat.col.begin(), pat.col.end(), Lii.innerIndexPtr());
+  double* values = Lii.valuePtr();
+  std::fill(values, values + pat.col.size(), 0.0);
+  rhs = Eigen::MatrixXd::Zero(ni, 3);
+  for_range(ni, 1024, [&](Index b, Index e) {
+    for (Index i = b; i < e; ++i)
+      for (int q = pat.vt_start[i]; q < pat.vt_start[i + 1]; ++q) {
+        const Index t = pat.vt[q] / 4;
+        const int a = pat.vt[q] % 4;
+        if (!g.ok[t]) continue;
+        for (int c = 0; c < 4; ++c) {
+          const double w = g.vol[t] * g.G[t].row(a).dot(g.G[t].row(c));
+          const int at = pat.pos[16 * t + 4 * a + c];
+          if (at >= 0)
+            values[at] += w;
+          else
+            rhs.row(i) -= w * Xb.row(p.slot[mesh.T(t, c)]);
+        }
+      }
+  });
+}
+
+// Interior ACAP system K_II (3×3 blocks, vertex-major) and rhs = −K_IB f_B, gathered per
+// interior vertex in parallel into the block pattern of InteriorPattern (column 3j + c holds,
+// for each neighbour k of j in order, the rows 3k, 3k + 1, 3k + 2). The block of tet t for
+// its vertices a, b, with g = ∇φ_a, h = ∇φ_b, α = 2ω, β = 2(1 − ω), is
+//   K_ab = V_t R (D(g)ᵀD(h)) Rᵀ,  D(g)ᵀD(h) = (3α − 2β) diag(g∘h) − α g hᵀ + β h gᵀ + β (g·h) I
+// (the 6×3 Cauchy–Riemann blocks multiplied out), so R diag(g∘h) Rᵀ = Σ_k g_k h_k r_k r_kᵀ with
+// r_k the columns of R.
+void assemble_acap_interior(const TetMesh& mesh, const Partition& p, const TetGeometry& g,
+                            const InteriorPattern& pat, const std::vector<Eigen::Matrix3d>& R,
+                            double omega, const Points3& boundary_positions, SparseMatrix& Kii,
+                            VectorXd& rhs) {
+  const Index ni = p.ni;
+  const long long nnz = 9LL * pat.start[ni];
+  // Written straight into Kii's compressed arrays (no triplets, no copy).
+  Kii.resize(3 * ni, 3 * ni);
+  Kii.resizeNonZeros(static_cast<Index>(nnz));
+  int* outer = Kii.outerIndexPtr();
+  int* inner = Kii.innerIndexPtr();
+  double* values = Kii.valuePtr();
+  for_range(ni, 1024, [&](Index b, Index e) {
+    for (Index j = b; j < e; ++j) {
+      const Index deg = pat.degree(j);
+      for (int c = 0; c < 3; ++c) {
+        const long long col0 = 9LL * pat.start[j] + 3LL * c * deg;
+        outer[3 * j + c] = static_cast<int>(col0);
+        for (Index k = 0; k < deg; ++k)
+          for (int a = 0; a < 3; ++a) {
+            inner[col0 + 3 * k + a] = 3 * pat.col[pat.start[j] + k] + a;
+            values[col0 + 3 * k + a] = 0;
+          }
+      }
+    }
+  });
+  outer[3 * ni] = static_cast<int>(nnz);
+  rhs = VectorXd::Zero(3 * ni);
+  const double al = 2 * omega, be = 2 * (1 - omega), dw = 3 * al - 2 * be;
+  for_range(ni, 512, [&](Index b, Index e) {
+    for (Index j = b; j < e; ++j) {
+      const Index deg = pat.degree(j);
+      for (int q = pat.vt_start[j]; q < pat.vt_start[j + 1]; ++q) {
+        const Index t = pat.vt[q] / 4;
+        const int bj = pat.vt[q] % 4;  // j is vertex bj of t: fill column j, rows of each a
+        if (!g.ok[t]) continue;
+        const Eigen::Matrix3d& Rt = R[t];
+        const Eigen::Matrix<double, 4, 3>& G = g.G[t];
+        const double vol = g.vol[t];
+        const Eigen::Vector3d h = G.row(bj).transpose(), hh = Rt * h;
+        Eigen::Matrix3d Q[3];
+        for (int k = 0; k < 3; ++k) Q[k] = Rt.col(k) * Rt.col(k).transpose();
+        for (int a = 0; a < 4; ++a) {
+          const Eigen::Vector3d gv = G.row(a).transpose(), gg = Rt * gv;
+          // K_ab (rows: vertex a, columns: vertex bj).
+          Eigen::Matrix3d Kab = (be * gv.dot(h)) * Eigen::Matrix3d::Identity() -
+                                al * gg * hh.transpose() + be * hh * gg.transpose();
+          for (int k = 0; k < 3; ++k) Kab += (dw * gv(k) * h(k)) * Q[k];
+          Kab *= vol;
+          const int at = pat.pos[16 * t + 4 * bj + a];  // index of a's slot in j's list
+          if (at >= 0) {
+            const long long k = at - pat.start[j];
+            for (int c = 0; c < 3; ++c) {
+              double* dst = values + 9LL * pat.start[j] + 3LL * c * deg + 3 * k;
+              for (int r = 0; r < 3; ++r) dst[r] += Kab(r, c);
+            }
+          } else {  // a fixed: rhs_j −= K_ba f_a = K_abᵀ f_a
+            rhs.segment<3>(3 * j) -=
+                Kab.transpose() * boundary_positions.row(p.slot[mesh.T(t, a)]).transpose();
+          }
+        }
+      }
+    }
+  });
+}
+
+// Per-tet rotations of the Jacobians of X (identity for degenerate tets), in parallel.
+std::vector<Eigen::Matrix3d> rotations_of(const TetGeometry& g, const Tetrahedra& T,
+                                          const Points3& X) {
+  std::vector<Eigen::Matrix3d> R(T.rows());
+  for_range(static_cast<Index>(T.rows()), 2048, [&](Index b, Index e) {
+    for (Index t = b; t < e; ++t)
+      R[t] = g.ok[t] ? proper_rotation(jacobian(X, T, t, g.G[t])) : Eigen::Matrix3d::Identity();
+  });
+  return R;
+}
+
+// Σ_t V_t |C(R_tᵀ J_t)|², summed per block of tets in parallel, blocks added in order.
+double acap_energy_of(const TetGeometry& g, const Tetrahedra& T,
+                      const std::vector<Eigen::Matrix3d>& rotations, double omega,
+                      const Points3& image) {
+  const double al = 2 * omega, be = 2 * (1 - omega);
+  const Index k = static_cast<Index>(T.rows()), block = 8192;
+  std::vector<double> part((k + block - 1) / block, 0.0);
+  for_range(static_cast<Index>(part.size()), 1, [&](Index b, Index e) {
+    for (Index q = b; q < e; ++q) {
+      double sum = 0;
+      for (Index t = q * block; t < std::min(k, (q + 1) * block); ++t) {
+        if (!g.ok[t]) continue;
+        const Eigen::Matrix3d Jp = rotations[t].transpose() * jacobian(image, T, t, g.G[t]);
+        const double s1 = Jp(0, 0) - Jp(1, 1), s2 = Jp(1, 1) - Jp(2, 2), s3 = Jp(2, 2) - Jp(0, 0);
+        const double o1 = Jp(0, 1) + Jp(1, 0), o2 = Jp(0, 2) + Jp(2, 0), o3 = Jp(1, 2) + Jp(2, 1);
+        sum += g.vol[t] * (al * (s1 * s1 + s2 * s2 + s3 * s3) + be * (o1 * o1 + o2 * o2 + o3 * o3));
+      }
+      part[q] = sum;
+    }
+  });
+  double e = 0;
+  for (double x : part) e += x;
+  return e;
+}
+
 // Harmonic map; also returns L_II's factorization (when CHOLMOD) and the split Laplacian.
 struct HarmonicState {
-  SparseMatrix Lii, Lib;
+  SparseMatrix Lii;
+  Eigen::MatrixXd rhs;  // −L_IB X_B
   SpdSolver factor;
   bool factored = false;
-  Eigen::MatrixXd Xb;  // nb×3
+  AmgPreconditioner amg;  // of L_II (solver Multigrid)
 };
 
 Points3 harmonic_impl(const TetMesh& mesh, const BoundaryMap& b, const Partition& p,
+                      const TetGeometry& geometry, const InteriorPattern& pattern,
                       const VolumeMapOptions& o, SolveFigures& fig, HarmonicState& hs) {
   const auto t0 = Clock::now();
-  const SparseMatrix L = tet_cotan_laplacian(mesh.V, mesh.T);
-  split(L, p, 1, hs.Lii, hs.Lib);
-  hs.Xb = b.positions;
-  const Eigen::MatrixXd rhs = -(hs.Lib * hs.Xb);
+  assemble_laplacian_interior(mesh, p, geometry, pattern, b.positions, hs.Lii, hs.rhs);
+  const Eigen::MatrixXd& rhs = hs.rhs;
   fig.assemble_seconds = since(t0);
   Eigen::MatrixXd Xi;
-  VolumeMapOptions oh = o;
-  if (oh.solver == VolumeSolver::LaplacianPcg) oh.solver = VolumeSolver::Cholmod;
-  solve_spd(hs.Lii, rhs, Xi, oh, fig, "harmonic map",
-            oh.solver == VolumeSolver::Cholmod ? &hs.factor : nullptr);
-  hs.factored = oh.solver == VolumeSolver::Cholmod;
+  if (o.solver == VolumeSolver::Multigrid) {
+    const auto ts = Clock::now();
+    fig.unknowns = static_cast<Index>(hs.Lii.rows());
+    fig.nonzeros = hs.Lii.nonZeros();
+    Xi.setZero(p.ni, 3);
+    if (p.ni > 0) {
+      const Status st = hs.amg.compute(hs.Lii);
+      if (!st.ok) throw NumericalError("harmonic map: " + st.message);
+      DenseBlock X;
+      const PcgResult r =
+          solve_amg_pcg(hs.Lii, hs.amg, rhs, X, {o.harmonic_tolerance, o.pcg.max_iterations});
+      if (!r.status.ok) throw NumericalError("harmonic map: AMG-preconditioned CG: " + r.status.message);
+      fig.iterations = r.iterations;
+      fig.relative_residual = r.relative_residual;
+      Xi = X;
+    }
+    fig.solve_seconds = since(ts);
+  } else {
+    VolumeMapOptions oh = o;
+    if (oh.solver == VolumeSolver::LaplacianPcg) oh.solver = VolumeSolver::Cholmod;
+    solve_spd(hs.Lii, rhs, Xi, oh, fig, "harmonic map",
+              oh.solver == VolumeSolver::Cholmod ? &hs.factor : nullptr);
+    hs.factored = oh.solver == VolumeSolver::Cholmod;
+  }
   Points3 X(mesh.num_vertices(), 3);
   for (Index v = 0; v < mesh.num_vertices(); ++v)
     X.row(v) = p.fixed[v] ? Eigen::RowVector3d(b.positions.row(p.slot[v]))
@@ -283,79 +522,6 @@ void laplacian_pcg(const SparseMatrix& A, const VectorXd& b, VectorXd& x, const 
   fig.relative_residual = nb > 0 ? (A * x - b).norm() / nb : 0;
 }
 
-// Interior ACAP system assembled straight into a block-CSC pattern built from the vertex
-// graph (no triplet list, no full 3n×3n matrix): K_II and rhs = −K_IB f_B.
-void assemble_acap_interior(const TetMesh& mesh, const Partition& p,
-                            const std::vector<Eigen::Matrix3d>& R, double omega,
-                            const Points3& boundary_positions, SparseMatrix& Kii, VectorXd& rhs) {
-  const Index ni = p.ni;
-  std::vector<std::vector<Index>> nbr(ni);
-  for (Index t = 0; t < mesh.num_tets(); ++t)
-    for (int a = 0; a < 4; ++a) {
-      const Index va = mesh.T(t, a);
-      if (p.fixed[va]) continue;
-      for (int b = 0; b < 4; ++b) {
-        const Index vb = mesh.T(t, b);
-        if (!p.fixed[vb]) nbr[p.slot[va]].push_back(p.slot[vb]);
-      }
-    }
-  std::vector<int> outer(3 * ni + 1, 0);
-  std::vector<Index> start(ni + 1, 0);
-  for (Index j = 0; j < ni; ++j) {
-    auto& v = nbr[j];
-    std::sort(v.begin(), v.end());
-    v.erase(std::unique(v.begin(), v.end()), v.end());
-    start[j + 1] = start[j] + static_cast<Index>(v.size());
-  }
-  const long long nnz = 9LL * start[ni];
-  std::vector<int> inner(nnz);
-  std::vector<double> values(nnz, 0.0);
-  for (Index j = 0; j < ni; ++j) {
-    const Index deg = start[j + 1] - start[j];
-    for (int b = 0; b < 3; ++b) {
-      const long long col0 = 9LL * start[j] + 3LL * b * deg;
-      outer[3 * j + b] = static_cast<int>(col0);
-      for (Index k = 0; k < deg; ++k)
-        for (int a = 0; a < 3; ++a) inner[col0 + 3 * k + a] = 3 * nbr[j][k] + a;
-    }
-  }
-  outer[3 * ni] = static_cast<int>(nnz);
-  rhs = VectorXd::Zero(3 * ni);
-  const double wa = std::sqrt(2 * omega), wb = std::sqrt(2 * (1 - omega));
-  Eigen::Matrix<double, 4, 3> G;
-  double vol;
-  Eigen::Matrix<double, 6, 12> B;
-  for (Index t = 0; t < mesh.num_tets(); ++t) {
-    if (!tet_gradients(mesh.V, mesh.T, t, G, vol)) continue;
-    for (int i = 0; i < 4; ++i)
-      B.block<6, 3>(0, 3 * i) = cr_block(G.row(i), wa, wb) * R[t].transpose();
-    const Eigen::Matrix<double, 12, 12> M = vol * (B.transpose() * B);
-    for (int jj = 0; jj < 4; ++jj) {
-      const Index vj = mesh.T(t, jj);
-      for (int ii = 0; ii < 4; ++ii) {
-        const Index vi = mesh.T(t, ii);
-        if (p.fixed[vi]) continue;
-        const Index si = p.slot[vi];
-        if (p.fixed[vj]) {
-          rhs.segment<3>(3 * si) -= M.block<3, 3>(3 * ii, 3 * jj) *
-                                    boundary_positions.row(p.slot[vj]).transpose();
-          continue;
-        }
-        const Index sj = p.slot[vj];
-        const auto& v = nbr[sj];
-        const Index k = static_cast<Index>(std::lower_bound(v.begin(), v.end(), si) - v.begin());
-        const Index deg = start[sj + 1] - start[sj];
-        for (int b = 0; b < 3; ++b) {
-          const long long col0 = 9LL * start[sj] + 3LL * b * deg + 3LL * k;
-          for (int a = 0; a < 3; ++a) values[col0 + a] += M(3 * ii + a, 3 * jj + b);
-        }
-      }
-    }
-  }
-  Kii = Eigen::Map<const SparseMatrix>(3 * ni, 3 * ni, nnz, outer.data(), inner.data(),
-                                       values.data());
-}
-
 void check_mesh(const TetMesh& mesh) {
   validate(mesh, "volume map input");
   if (mesh.num_tets() == 0) throw InputError("volume map: no tets");
@@ -365,14 +531,7 @@ void check_mesh(const TetMesh& mesh) {
 
 std::vector<Eigen::Matrix3d> jacobian_rotations(const Points3& V, const Tetrahedra& T,
                                                 const Points3& image) {
-  std::vector<Eigen::Matrix3d> R(T.rows());
-  Eigen::Matrix<double, 4, 3> G;
-  double vol;
-  for (Index t = 0; t < T.rows(); ++t) {
-    R[t] = tet_gradients(V, T, t, G, vol) ? proper_rotation(jacobian(image, T, t, G))
-                                          : Eigen::Matrix3d::Identity();
-  }
-  return R;
+  return rotations_of(tet_geometry(V, T), T, image);
 }
 
 SparseMatrix acap_operator(const Points3& V, const Tetrahedra& T,
@@ -407,17 +566,7 @@ double acap_energy(const Points3& V, const Tetrahedra& T,
                    const std::vector<Eigen::Matrix3d>& rotations, double omega,
                    const Points3& image) {
   check_omega(omega);
-  const double a = std::sqrt(2 * omega), b = std::sqrt(2 * (1 - omega));
-  Eigen::Matrix<double, 4, 3> G;
-  double vol, e = 0;
-  for (Index t = 0; t < T.rows(); ++t) {
-    if (!tet_gradients(V, T, t, G, vol)) continue;
-    const Eigen::Matrix3d Jp = rotations[t].transpose() * jacobian(image, T, t, G);
-    const double s1 = Jp(0, 0) - Jp(1, 1), s2 = Jp(1, 1) - Jp(2, 2), s3 = Jp(2, 2) - Jp(0, 0);
-    const double o1 = Jp(0, 1) + Jp(1, 0), o2 = Jp(0, 2) + Jp(2, 0), o3 = Jp(1, 2) + Jp(2, 1);
-    e += vol * (a * a * (s1 * s1 + s2 * s2 + s3 * s3) + b * b * (o1 * o1 + o2 * o2 + o3 * o3));
-  }
-  return e;
+  return acap_energy_of(tet_geometry(V, T), T, rotations, omega, image);
 }
 
 namespace {
@@ -788,7 +937,12 @@ VolumeMapResult volume_map(const TetMesh& mesh, const BoundaryMap& boundary,
   r.solver = o.solver;
   r.omega = o.omega;
   HarmonicState hs;
-  r.harmonic_image = harmonic_impl(mesh, boundary, p, o, r.harmonic, hs);
+  const auto tg = Clock::now();
+  const TetGeometry geometry = tet_geometry(mesh.V, mesh.T);
+  const InteriorPattern pattern = interior_pattern(mesh, p);
+  const double setup_seconds = since(tg);
+  r.harmonic_image = harmonic_impl(mesh, boundary, p, geometry, pattern, o, r.harmonic, hs);
+  r.harmonic.assemble_seconds += setup_seconds;  // the geometry and pattern both maps share
   r.harmonic_seconds = r.harmonic.assemble_seconds + r.harmonic.solve_seconds;
   r.image = r.harmonic_image;
   const Index n = mesh.num_vertices();
@@ -796,13 +950,13 @@ VolumeMapResult volume_map(const TetMesh& mesh, const BoundaryMap& boundary,
   if (o.method == VolumeMethod::Acap) {
     for (int iter = 0; iter < std::max(1, o.acap_iterations); ++iter) {
       auto tr = Clock::now();
-      const auto R = jacobian_rotations(mesh.V, mesh.T, r.image);
+      const auto R = rotations_of(geometry, mesh.T, r.image);
       r.rotation_seconds += since(tr);
-      if (iter == 0) r.initial_energy = acap_energy(mesh.V, mesh.T, R, o.omega, r.image);
+      if (iter == 0) r.initial_energy = acap_energy_of(geometry, mesh.T, R, o.omega, r.image);
       const auto ta = Clock::now();
       SparseMatrix Kii;
       VectorXd rhsv;
-      assemble_acap_interior(mesh, p, R, o.omega, boundary.positions, Kii, rhsv);
+      assemble_acap_interior(mesh, p, geometry, pattern, R, o.omega, boundary.positions, Kii, rhsv);
       const Eigen::MatrixXd rhs = rhsv;
       SolveFigures fig;
       fig.assemble_seconds = since(ta);
@@ -815,6 +969,24 @@ VolumeMapResult volume_map(const TetMesh& mesh, const BoundaryMap& boundary,
         VectorXd xv = x.col(0);
         laplacian_pcg(Kii, rhs.col(0), xv, hs.factor, o.pcg, fig);
         x.col(0) = xv;
+      } else if (o.solver == VolumeSolver::Multigrid && p.ni > 0) {
+        const auto ts = Clock::now();
+        DenseBlock xb = x;
+        const PcgResult pr = solve_block_pcg(
+            [&](const DenseBlock& in, DenseBlock& out) { symmetric_multiply(Kii, in, out); },
+            [&](const DenseBlock& in, DenseBlock& out) {  // one V-cycle of L_II per coordinate
+              const DenseBlock r3 = Eigen::Map<const DenseBlock>(in.data(), p.ni, 3);
+              DenseBlock z3;
+              hs.amg.apply(r3, z3);
+              out = Eigen::Map<const DenseBlock>(z3.data(), 3 * p.ni, 1);
+            },
+            rhs, xb, o.pcg);
+        if (!pr.status.ok)
+          throw NumericalError("ACAP map: multigrid-preconditioned CG: " + pr.status.message);
+        x = xb;
+        fig.iterations = pr.iterations;
+        fig.relative_residual = pr.relative_residual;
+        fig.solve_seconds = since(ts);
       } else {
         solve_spd(Kii, rhs, x, o, fig, "ACAP map");
       }
@@ -826,7 +998,7 @@ VolumeMapResult volume_map(const TetMesh& mesh, const BoundaryMap& boundary,
       r.acap.solve_seconds += fig.solve_seconds;
       r.acap.iterations += fig.iterations;
       r.acap.relative_residual = fig.relative_residual;
-      r.plain_energy = acap_energy(mesh.V, mesh.T, R, o.omega, r.image);
+      r.plain_energy = acap_energy_of(geometry, mesh.T, R, o.omega, r.image);
       if (o.prevent_new_inversions) {
         const Points3 plain = r.image;
         InversionGuardFigures g;
@@ -844,14 +1016,13 @@ VolumeMapResult volume_map(const TetMesh& mesh, const BoundaryMap& boundary,
           r.polish += pf;
         }
       }
-      r.energy = acap_energy(mesh.V, mesh.T, R, o.omega, r.image);
+      r.energy = acap_energy_of(geometry, mesh.T, R, o.omega, r.image);
     }
   } else if (o.method == VolumeMethod::ScaledRotation) {
     const auto ts = Clock::now();
-    std::vector<Eigen::Matrix<double, 4, 3>> G(mesh.num_tets());
-    std::vector<double> vol(mesh.num_tets());
-    std::vector<char> ok(mesh.num_tets());
-    for (Index t = 0; t < mesh.num_tets(); ++t) ok[t] = tet_gradients(mesh.V, mesh.T, t, G[t], vol[t]);
+    const auto& G = geometry.G;
+    const auto& vol = geometry.vol;
+    const auto& ok = geometry.ok;
     auto local = [&](const Points3& X, std::vector<Eigen::Matrix3d>& M) {
       double e = 0;
       M.resize(mesh.num_tets());
@@ -874,7 +1045,7 @@ VolumeMapResult volume_map(const TetMesh& mesh, const BoundaryMap& boundary,
     Eigen::MatrixXd Xi(p.ni, 3);
     for (Index v = 0; v < n; ++v)
       if (!p.fixed[v]) Xi.row(p.slot[v]) = r.image.row(v);
-    const Eigen::MatrixXd base = -(hs.Lib * hs.Xb);
+    const Eigen::MatrixXd& base = hs.rhs;
     for (int it = 0; it < o.es_iterations; ++it) {
       Eigen::MatrixXd rhs = base;
       for (Index t = 0; t < mesh.num_tets(); ++t) {
@@ -890,6 +1061,13 @@ VolumeMapResult volume_map(const TetMesh& mesh, const BoundaryMap& boundary,
         const Status st = hs.factor.solve(rhs, out);
         if (!st.ok) throw NumericalError("E_s map: solve failed: " + st.message);
         Xi = out;
+      } else if (hs.amg.ready()) {
+        DenseBlock X = Xi;
+        const PcgResult pr = solve_amg_pcg(hs.Lii, hs.amg, rhs, X, o.pcg);
+        if (!pr.status.ok)
+          throw NumericalError("E_s map: AMG-preconditioned CG: " + pr.status.message);
+        r.acap.iterations += pr.iterations;
+        Xi = X;
       } else {
         for (int c = 0; c < 3; ++c) {
           VectorXd x = Xi.col(c);

@@ -122,14 +122,22 @@ enum class VolumeSolver {
   /// constant as the mesh is refined), started at the harmonic map. The ACAP matrix is never
   /// factored: the fastest option for large meshes.
   LaplacianPcg,
+  /// No factorization of any fine matrix: the harmonic map by CG preconditioned with a
+  /// smoothed-aggregation AMG V-cycle of L_II (solve/multigrid.h; the three coordinates as
+  /// one block), ACAP by CG preconditioned with that V-cycle applied to each coordinate (the
+  /// spectral equivalence of LaplacianPcg, with the V-cycle in place of the exact inverse),
+  /// started at the harmonic map. Iteration counts stay nearly constant under refinement and
+  /// memory stays linear in the mesh size: the default, and the fastest from ~10⁴ tets up.
+  Multigrid,
 };
 std::string_view to_string(VolumeSolver solver);
-/// "cholmod" (also "direct"), "jacobi-cg" (also "cg"), "laplacian-pcg"; InputError otherwise.
+/// "cholmod" (also "direct"), "jacobi-cg" (also "cg"), "laplacian-pcg", "multigrid" (also
+/// "amg"); InputError otherwise.
 VolumeSolver parse_volume_solver(std::string_view name);
 
 struct VolumeMapOptions {
   VolumeMethod method = VolumeMethod::Acap;
-  VolumeSolver solver = VolumeSolver::LaplacianPcg;  ///< fastest: ACAP is never factored
+  VolumeSolver solver = VolumeSolver::Multigrid;  ///< fastest: nothing is factored
   double omega = 0.5;          ///< ACAP weight, in (0, 1)
   int acap_iterations = 1;     ///< rotation updates (1 = the paper)
   bool prevent_new_inversions = true;  ///< ACAP: untangle, then blend toward harmonic
@@ -137,6 +145,10 @@ struct VolumeMapOptions {
   int polish_passes = 20;  ///< ACAP with the guard: distortion polish passes (0: none)
   double polish_level = 10;  ///< polish tets above this e_angle or e_volume (and guard moves)
   PcgOptions pcg{1e-10, 20000};
+  /// Multigrid: relative residual of the harmonic solve, tighter than pcg.tolerance because
+  /// the harmonic map is the start and reference of every ACAP figure and nearly flat image
+  /// tets of real models (bunny00) react to residuals of 1e-8.
+  double harmonic_tolerance = 1e-13;
   int es_iterations = 100;     ///< E_s local-global iterations (max)
   double es_tolerance = 1e-6;  ///< relative decrease of E_s that stops the iterations
 };
