@@ -1,13 +1,16 @@
 // `brenier volume IN -o OUT.mesh --method harmonic|acap|es|volume-preserving
 //  --codomain ball|cube|polycube FILE [--omega w] [--solver ...] [--report R.json]
-//  [--cut CUT.png] [--histogram HIST.png] [--importance FILE] [--morph N] [--no-repair]
-//  [--trim-fraction F]`:
+//  [--cut CUT.png] [--histogram HIST.png] [--importance FILE] [--morph N [--morph-to B]]
+//  [--no-repair] [--trim-fraction F]`:
 // volumetric harmonic / ACAP / E_s map of a tet mesh (or of a closed surface, tetrahedralized
 // first with the tetgen program) onto the ball, the cube or a given polycube boundary, or the
 // volume-preserving (with --importance, measure-controlled) map onto the ball (harmonic map +
 // semi-discrete OT, volume/volume_preserving.h). OUT has IN's tet-mesh vertices in the same
 // order and the same tets, positions replaced by the image. --morph N also writes the N frames
-// of the solid-to-image morph (OUT_000.mesh …, OUT_000.png …, volume/morph.h).
+// of the solid-to-image morph (OUT_000.mesh …, OUT_000.png …, volume/morph.h); with
+// --morph-to B (a tet mesh with IN's tets, volume-preserving only) the morph goes on through
+// the ball to B: IN → its ball image → B's ball image (the same method, importance and
+// settings) → B, both solids scaled to the ball's volume.
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include <algorithm>
 #include <cmath>
@@ -37,12 +40,12 @@ namespace {
 struct VolumeArgs {
   std::string input, output, report, cut, histogram, tet_output, method = "acap";
   std::vector<std::string> codomain = {"ball"};
-  std::string boundary_file, solver = "laplacian-pcg", sphere = "auto", switches = "pq1.414Y";
+  std::string boundary_file, solver = "multigrid", sphere = "auto", switches = "pq1.414Y";
   double omega = 0.5;
   double threshold = 10;
   double cut_height = 0.5;
   int acap_iterations = 1;
-  std::string importance;
+  std::string importance, morph_to;
   int morph = 0;
   int mass_corrections = 3, polish_sweeps = 100;
   double ot_tolerance = 1e-6;
@@ -54,6 +57,12 @@ struct VolumeArgs {
 };
 
 constexpr const char* kVolumePreserving = "volume-preserving";
+
+SphereMethod parse_sphere_method(const std::string& name) {
+  return name == "conformal" ? SphereMethod::Conformal
+         : name == "radial"  ? SphereMethod::Radial
+                             : SphereMethod::Auto;
+}
 
 std::string num(double x, int digits = 6) {
   std::ostringstream s;
@@ -123,6 +132,13 @@ nlohmann::json volume_preserving_json(const VolumePreservingResult& p,
                       {"ot_iterations", st.ot_iterations},
                       {"seconds", st.seconds}});
   const auto lv = [](double mean, double sd) { return nlohmann::json{{"mean", mean}, {"sd", sd}}; };
+  nlohmann::json shares = nlohmann::json::array();
+  for (const ImportanceGroupShare& g : p.importance_shares)
+    shares.push_back({{"weight_min", g.weight_min},
+                      {"weight_max", g.weight_max},
+                      {"tets", g.tets},
+                      {"wanted_share", g.wanted},
+                      {"achieved_share", g.achieved}});
   return {{"importance", !importance_file.empty()},
           {"importance_file", importance_file},
           {"ot",
@@ -146,6 +162,8 @@ nlohmann::json volume_preserving_json(const VolumePreservingResult& p,
           {"untangle_rings", p.untangle_rings},
           {"polish_moves", p.polish_moves},
           {"polish_sweeps", p.polish_sweeps},
+          {"share_rounds", p.share_rounds},
+          {"importance_shares", shares},
           {"image_volume", p.image_volume},
           {"flipped_source_tets", p.flipped_source_tets},
           {"stages", stages},
@@ -181,8 +199,10 @@ CommandAction make_volume(CLI::App& app, const GlobalOptions& global) {
       ->expected(1, 2);
   cmd->add_option("--omega", a->omega, "ACAP weight of uniform scaling vs orthogonality, in (0,1)")
       ->check(CLI::Range(1e-6, 1 - 1e-6));
-  cmd->add_option("--solver", a->solver, "cholmod, jacobi-cg or laplacian-pcg")
-      ->check(CLI::IsMember({"cholmod", "jacobi-cg", "laplacian-pcg"}));
+  cmd->add_option("--solver", a->solver,
+                  "multigrid (smoothed-aggregation AMG + CG, the default), cholmod, jacobi-cg "
+                  "or laplacian-pcg")
+      ->check(CLI::IsMember({"multigrid", "cholmod", "jacobi-cg", "laplacian-pcg"}));
   cmd->add_option("--sphere", a->sphere,
                   "Boundary sphere map: auto (radial if the boundary is already round), "
                   "conformal or radial")
@@ -216,6 +236,9 @@ CommandAction make_volume(CLI::App& app, const GlobalOptions& global) {
                   "Also write N frames of the morph from the solid (scaled to the ball's "
                   "volume) to its image: OUT_000.mesh ... and OUT_000.png ...")
       ->check(CLI::Range(2, 10000));
+  cmd->add_option("--morph-to", a->morph_to,
+                  "volume-preserving, with --morph: a second solid (tet mesh with IN's tets); "
+                  "the morph goes from IN through the ball to it");
   cmd->add_option("--mass-corrections", a->mass_corrections,
                   "volume-preserving: OT re-solves with corrected masses (default 3)")
       ->check(CLI::Range(0, 50));
@@ -248,6 +271,8 @@ CommandAction make_volume(CLI::App& app, const GlobalOptions& global) {
                        "not onto the " + codomain_name);
     if (!preserving && !a->importance.empty())
       throw InputError("--importance needs --method volume-preserving");
+    if (!a->morph_to.empty() && (!preserving || a->morph == 0))
+      throw InputError("--morph-to needs --method volume-preserving and --morph N");
 
     AnyMesh any = read_any_mesh(a->input);
     TetMesh mesh;
@@ -282,17 +307,28 @@ CommandAction make_volume(CLI::App& app, const GlobalOptions& global) {
       boundary = read_boundary_correspondence(a->codomain[1], mesh);
     } else {
       BoundaryMapOptions bo;
-      bo.sphere = a->sphere == "conformal" ? SphereMethod::Conformal
-                  : a->sphere == "radial"  ? SphereMethod::Radial
-                                           : SphereMethod::Auto;
+      bo.sphere = parse_sphere_method(a->sphere);
       bo.cube = a->cube_method == "snap" ? CubeMethod::Snap : CubeMethod::Patches;
       boundary = map_boundary(mesh, codomain, bo);
     }
     progress(global, "boundary: " + boundary.method + " (" + num(boundary.seconds, 3) + " s, " +
                          std::to_string(boundary.degenerate_faces) + " degenerate faces)");
 
+    // The second solid of --morph-to, checked before any map is computed.
+    TetMesh morph_target;
+    if (!a->morph_to.empty()) {
+      morph_target = read_tet_mesh(a->morph_to);
+      if (morph_target.T != mesh.T)
+        throw InputError("--morph-to " + a->morph_to + ": its tets differ from IN's (" +
+                         std::to_string(morph_target.num_tets()) + " tets, " +
+                         std::to_string(morph_target.num_vertices()) + " vertices; IN has " +
+                         std::to_string(mesh.num_tets()) + " and " +
+                         std::to_string(mesh.num_vertices()) + "): a morph through the ball "
+                         "needs one connectivity");
+    }
+
     VolumeMapResult r;
-    VolumePreservingResult pr;
+    VolumePreservingResult pr, pr_to;
     std::string method_name = a->method;
     if (preserving) {
       VolumePreservingOptions po;
@@ -303,6 +339,15 @@ CommandAction make_volume(CLI::App& app, const GlobalOptions& global) {
       po.boundary_on_sphere = !a->keep_boundary_centroids;
       if (!a->importance.empty()) po.tet_importance = read_tet_importance_file(a->importance, mesh);
       pr = volume_preserving_map(mesh, boundary, po);
+      if (!a->morph_to.empty()) {
+        BoundaryMapOptions bo;
+        bo.sphere = parse_sphere_method(a->sphere);
+        po.boundary = bo;
+        pr_to = volume_preserving_map(morph_target, po);
+        progress(global, "--morph-to " + a->morph_to + ": logV " + num(pr_to.log_volume_final) +
+                             ", " + std::to_string(pr_to.inverted_tets) + " inverted tets, " +
+                             num(pr_to.seconds, 3) + " s");
+      }
       for (const VolumePreservingStage& st : pr.stages)
         progress(global, "  " + st.name + ": logV " + num(st.log_volume_mean) + " (sd " +
                              num(st.log_volume_sd) + "), " + std::to_string(st.inverted_tets) +
@@ -352,12 +397,22 @@ CommandAction make_volume(CLI::App& app, const GlobalOptions& global) {
     if (a->morph > 0) {
       MorphOptions mopt;
       mopt.frames = a->morph;
-      const MorphResult mr =
-          write_morph(a->output, mesh.T, {normalized_like_ball(mesh.V, Tpos), r.image}, mopt);
+      std::vector<Points3> keys{normalized_like_ball(mesh.V, Tpos), r.image};
+      if (!a->morph_to.empty()) {
+        keys.push_back(pr_to.image);
+        keys.push_back(normalized_like_ball(morph_target.V, pr_to.tets));
+      }
+      const MorphResult mr = write_morph(a->output, mesh.T, keys, mopt);
       progress(global, "morph: " + std::to_string(mr.meshes.size()) + " tet meshes and " +
                            std::to_string(mr.pictures.size()) + " pictures (" +
                            mr.meshes.front().string() + " ...), " + num(mr.seconds, 3) + " s");
       morph_json = {{"frames", a->morph},
+                    {"keys", keys.size()},
+                    {"to", a->morph_to.empty() ? nlohmann::json(nullptr) : nlohmann::json(a->morph_to)},
+                    {"to_log_volume_final", a->morph_to.empty() ? nlohmann::json(nullptr)
+                                                                : nlohmann::json(pr_to.log_volume_final)},
+                    {"to_inverted_tets", a->morph_to.empty() ? nlohmann::json(nullptr)
+                                                             : nlohmann::json(pr_to.inverted_tets)},
                     {"first_mesh", mr.meshes.front().string()},
                     {"first_picture", mr.pictures.front().string()},
                     {"seconds", mr.seconds}};

@@ -7,7 +7,9 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <limits>
+#include <numeric>
 #include <numbers>
 #include <type_traits>
 #include <utility>
@@ -294,18 +296,26 @@ struct PolishStats {
   int sweeps = 0;
 };
 
-/// Nonlinear Gauss–Seidel on Σ_t log²(v_t/τ_t) over interior vertices (see the header).
-PolishStats polish(Work& w, const VectorXd& q, int sweeps, double tolerance) {
+/// Nonlinear Gauss–Seidel on Σ_t log²(v_t/τ_t), τ_t = target_t·(image volume at the start of
+/// the sweep): interior vertices move in space (their star keeps its volume), boundary vertices
+/// (when `move_boundary`) on S² in a tangent chart (see the header).
+PolishStats polish(Work& w, const VectorXd& target, int sweeps, double tolerance,
+                   bool move_boundary) {
   PolishStats st;
   const Index n = w.X.rows(), m = w.T->rows();
-  double total = 0;
-  for (Index t = 0; t < m; ++t) total += signed_volume(w.X, *w.T, t);
+  auto image_volume = [&] {
+    double total = 0;
+    for (Index t = 0; t < m; ++t) total += signed_volume(w.X, *w.T, t);
+    return total;
+  };
+  double total = image_volume();
   if (!(total > 0)) return st;
   std::vector<StarTet> S;
-  double prev = log_volume_deviation(w.X, *w.T, q);
+  double prev = log_volume_deviation(w.X, *w.T, target);
   for (int sw = 0; sw < sweeps; ++sw) {
     for (Index v = 0; v < n; ++v) {
-      if (w.boundary[v] || w.vtets[v].empty()) continue;
+      const bool on_boundary = w.boundary[v];
+      if ((on_boundary && !move_boundary) || w.vtets[v].empty()) continue;
       w.star(v, S);
       const Vector3d x = w.X.row(v).transpose();
       bool ok = true;
@@ -313,13 +323,13 @@ PolishStats polish(Work& w, const VectorXd& q, int sweeps, double tolerance) {
         if (!(s.a.dot(x - s.anchor) > 0)) ok = false;
       if (!ok) continue;  // inverted star: left as reported
       auto energy = [&](const Vector3d& p) {
-        if (!(p.norm() < 1)) return kInf;
+        if (!on_boundary && !(p.norm() < 1)) return kInf;
         double e = 0;
         for (const StarTet& s : S) {
           const double vol = s.a.dot(p - s.anchor);
           if (!(vol > 0)) return kInf;
-          if (!(q[s.tet] > 0)) continue;
-          const double l = std::log(vol / (q[s.tet] * total));
+          if (!(target[s.tet] > 0)) continue;
+          const double l = std::log(vol / (target[s.tet] * total));
           e += l * l;
         }
         return e;
@@ -329,27 +339,49 @@ PolishStats polish(Work& w, const VectorXd& q, int sweeps, double tolerance) {
       Vector3d g = Vector3d::Zero();
       Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
       for (const StarTet& s : S) {
-        if (!(q[s.tet] > 0)) continue;
+        if (!(target[s.tet] > 0)) continue;
         const double vol = s.a.dot(x - s.anchor);
-        const double l = std::log(vol / (q[s.tet] * total));
+        const double l = std::log(vol / (target[s.tet] * total));
         g += 2 * l / vol * s.a;
         H += 2 / (vol * vol) * s.a * s.a.transpose();
       }
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(H);
-      Vector3d lam = es.eigenvalues();
-      const double floor = std::max(1e-8 * std::abs(lam.maxCoeff()), 1e-300);
-      for (int k = 0; k < 3; ++k) lam[k] = std::max(lam[k], floor);
-      Vector3d d = -es.eigenvectors() *
-                   (lam.cwiseInverse().asDiagonal() * (es.eigenvectors().transpose() * g));
       double scale = 0;
       for (Index u : w.nbrs[v]) scale += (w.X.row(u).transpose() - x).norm();
       scale /= static_cast<double>(w.nbrs[v].size());
-      const double len = d.norm();
-      if (!(len > 0) || !std::isfinite(len)) continue;
-      if (len > 0.3 * scale) d *= 0.3 * scale / len;
+      // Gauss–Newton step in the vertex's parameters: space (3) or the sphere's tangent
+      // plane at x (2; the chart's derivative at u = 0 is [e1 e2] since |x| = 1).
+      std::function<Vector3d(double)> trial;
+      const SphereChart chart(x);
+      if (on_boundary) {
+        Eigen::Matrix<double, 3, 2> E;
+        E << chart.e1, chart.e2;
+        const Eigen::Vector2d g2 = E.transpose() * g;
+        Eigen::Matrix2d H2 = E.transpose() * H * E;
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(H2);
+        Eigen::Vector2d lam = es.eigenvalues();
+        const double floor = std::max(1e-8 * std::abs(lam.maxCoeff()), 1e-300);
+        for (int k = 0; k < 2; ++k) lam[k] = std::max(lam[k], floor);
+        Eigen::Vector2d d = -es.eigenvectors() *
+                            (lam.cwiseInverse().asDiagonal() * (es.eigenvectors().transpose() * g2));
+        const double len = d.norm();
+        if (!(len > 0) || !std::isfinite(len)) continue;
+        if (len > 0.3 * scale) d *= 0.3 * scale / len;
+        trial = [&chart, d](double step) { return chart.point(step * d); };
+      } else {
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(H);
+        Vector3d lam = es.eigenvalues();
+        const double floor = std::max(1e-8 * std::abs(lam.maxCoeff()), 1e-300);
+        for (int k = 0; k < 3; ++k) lam[k] = std::max(lam[k], floor);
+        Vector3d d = -es.eigenvectors() *
+                     (lam.cwiseInverse().asDiagonal() * (es.eigenvectors().transpose() * g));
+        const double len = d.norm();
+        if (!(len > 0) || !std::isfinite(len)) continue;
+        if (len > 0.3 * scale) d *= 0.3 * scale / len;
+        trial = [&x, d](double step) { return Vector3d(x + step * d); };
+      }
       double step = 1;
       for (int k = 0; k < 12; ++k, step *= 0.5) {
-        const Vector3d p = x + step * d;
+        const Vector3d p = trial(step);
         if (energy(p) < e0) {
           w.X.row(v) = p.transpose();
           ++st.moves;
@@ -358,11 +390,70 @@ PolishStats polish(Work& w, const VectorXd& q, int sweeps, double tolerance) {
       }
     }
     ++st.sweeps;
-    const double cur = log_volume_deviation(w.X, *w.T, q);
+    total = image_volume();
+    const double cur = log_volume_deviation(w.X, *w.T, target);
     if (prev - cur < tolerance) break;
     prev = cur;
   }
   return st;
+}
+
+/// Tets grouped by importance weight: one group per distinct weight when there are at most
+/// kMaxWeightGroups of them (regions), else kWeightBins groups of about equal tet counts in
+/// the order of the weights (a continuous field). No groups when all weights are equal.
+struct ImportanceGroups {
+  std::vector<int> of;  // group of each tet
+  std::vector<ImportanceGroupShare> shares;  // weight range and tet count filled in
+  bool empty() const { return shares.empty(); }
+};
+constexpr std::size_t kMaxWeightGroups = 32;
+constexpr Index kWeightBins = 16;
+
+ImportanceGroups importance_groups(const VectorXd& importance) {
+  ImportanceGroups G;
+  const Index m = importance.size();
+  if (m == 0) return G;
+  std::vector<double> vals(importance.data(), importance.data() + m);
+  std::sort(vals.begin(), vals.end());
+  vals.erase(std::unique(vals.begin(), vals.end()), vals.end());
+  if (vals.size() < 2) return G;
+  G.of.assign(m, 0);
+  if (vals.size() <= kMaxWeightGroups) {
+    G.shares.resize(vals.size());
+    for (std::size_t g = 0; g < vals.size(); ++g) G.shares[g].weight_min = G.shares[g].weight_max = vals[g];
+    for (Index t = 0; t < m; ++t)
+      G.of[t] = static_cast<int>(std::lower_bound(vals.begin(), vals.end(), importance[t]) - vals.begin());
+  } else {
+    std::vector<Index> order(m);
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](Index a, Index b) { return importance[a] < importance[b]; });
+    G.shares.resize(kWeightBins);
+    for (Index r = 0; r < m; ++r) G.of[order[r]] = static_cast<int>(r * kWeightBins / m);
+    for (auto& g : G.shares) g.weight_min = kInf, g.weight_max = -kInf;
+    for (Index t = 0; t < m; ++t) {
+      auto& g = G.shares[G.of[t]];
+      g.weight_min = std::min(g.weight_min, importance[t]);
+      g.weight_max = std::max(g.weight_max, importance[t]);
+    }
+  }
+  for (Index t = 0; t < m; ++t) ++G.shares[G.of[t]].tets;
+  return G;
+}
+
+/// Wanted (Σ q) and achieved (Σ signed image volume / total) share of each group.
+std::vector<ImportanceGroupShare> group_shares(const Points3& X, const Tetrahedra& T,
+                                               const VectorXd& q, const ImportanceGroups& G) {
+  std::vector<ImportanceGroupShare> out = G.shares;
+  double total = 0;
+  for (Index t = 0; t < T.rows(); ++t) {
+    const double v = signed_volume(X, T, t);
+    total += v;
+    out[G.of[t]].wanted += q[t];
+    out[G.of[t]].achieved += v;
+  }
+  for (auto& g : out) g.achieved = total != 0 ? g.achieved / total : 0.0;
+  return out;
 }
 
 /// Vertex volumes of the image (positive parts), scaled to total `measure`.
@@ -502,11 +593,16 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
       }
     return P;
   };
-  int relax_attempts = 0;
+  int relax_attempts = 0, first_iterations = 0;
   for (int s = 0; s < solves; ++s) {
     const auto ts = Clock::now();
     oto.initial_weights = weights;
+    // A correction starts from the previous weights: one that needs more Newton iterations
+    // than the first solve did (crowded targets asked for very different masses) is given up.
+    oto.max_iterations = s == 0 ? options.ot.max_iterations
+                                : std::min(options.ot.max_iterations, std::max(first_iterations, 10));
     const BallOtResult ot = solve_ball_ot(targets, nu, oto);
+    if (s == 0) first_iterations = ot.iterations;
     ++R.ot_solves;
     R.ot_iterations += ot.iterations;
     R.ot_seconds += ot.seconds;
@@ -584,10 +680,33 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
   }
   R.image_before_polish = w.X;
 
-  // 6. polish
+  // 6. polish (with share balancing over the importance groups)
+  const ImportanceGroups groups = importance_groups(options.tet_importance);
   if (options.polish_sweeps > 0) {
     const auto tp = Clock::now();
-    const PolishStats ps = polish(w, q, options.polish_sweeps, options.polish_tolerance);
+    PolishStats ps = polish(w, q, options.polish_sweeps, options.polish_tolerance,
+                            options.polish_boundary);
+    // Share balancing: each importance group's polish targets scaled by wanted / achieved
+    // share until every group is within share_tolerance.
+    if (!groups.empty()) {
+      VectorXd target = q;
+      for (int round = 0;; ++round) {
+        R.importance_shares = group_shares(w.X, T, q, groups);
+        double worst = 0;
+        for (const ImportanceGroupShare& g : R.importance_shares)
+          worst = std::max(worst, std::abs(g.achieved / g.wanted - 1));
+        if (worst <= options.share_tolerance || round >= options.share_rounds) break;
+        ++R.share_rounds;
+        for (Index t = 0; t < m; ++t) {
+          const ImportanceGroupShare& g = R.importance_shares[groups.of[t]];
+          if (g.achieved > 0) target[t] *= g.wanted / g.achieved;
+        }
+        target /= target.sum();
+        const PolishStats p2 = polish(w, target, options.polish_sweeps, options.polish_tolerance,
+                                      options.polish_boundary);
+        ps.moves += p2.moves, ps.sweeps += p2.sweeps;
+      }
+    }
     R.polish_moves = ps.moves;
     R.polish_sweeps = ps.sweeps;
     R.polish_seconds = elapsed_seconds(tp);
@@ -597,6 +716,7 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
                         0, 0, R.polish_seconds});
   }
   R.image = w.X;
+  if (!groups.empty()) R.importance_shares = group_shares(R.image, T, q, groups);
   R.inverted_tets = w.inverted();
   R.log_volume_final = log_volume_deviation(R.image, T, q, &R.log_volume_final_sd);
   R.image_volume = 0;

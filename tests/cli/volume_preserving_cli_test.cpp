@@ -65,6 +65,12 @@ TEST(VolumePreservingCli, RoundTripWithImportanceAndMorph) {
   EXPECT_LE(vp["ot"]["max_relative_error"].get<double>(), 1e-6);
   EXPECT_GE(vp["ot"]["continuation_stages"].get<int>(), 0);  // reported (0: direct Newton)
   EXPECT_TRUE(vp["importance"].get<bool>());
+  // The reported shares per importance weight, against the recomputed ones.
+  ASSERT_EQ(vp["importance_shares"].size(), 2u);
+  const auto& g4 = vp["importance_shares"][1];
+  EXPECT_EQ(g4["weight_min"].get<double>(), 4.0);
+  EXPECT_NEAR(g4["wanted_share"].get<double>(), want, 1e-9);
+  EXPECT_NEAR(g4["achieved_share"].get<double>(), top / total, 1e-9);
   EXPECT_EQ(vp["inverted_tets"].get<Index>(), 0);
   EXPECT_NEAR(vp["image_volume"].get<double>(), total, 1e-9);
   EXPECT_LT(vp["log_volume"]["final"]["mean"].get<double>(),
@@ -76,6 +82,53 @@ TEST(VolumePreservingCli, RoundTripWithImportanceAndMorph) {
   // The last frame is the image itself, the first the solid scaled to the ball's volume.
   EXPECT_EQ(read_tet_mesh(tmp / "out_002.mesh").V, out.V);
   EXPECT_NEAR(tet_volumes(read_tet_mesh(tmp / "out_000.mesh").V, in.T).sum(), ball, 1e-9);
+}
+
+TEST(VolumePreservingCli, MorphBetweenTwoSolidsThroughTheBall) {
+  test::TempDir tmp;
+  TetMesh a = make_tet_cube({3, 1.0, 0.05, 5});
+  TetMesh b = a;
+  b.V.col(0) *= 2.5;  // the same tets, a longer box
+  write_tet_mesh(tmp / "a.mesh", a);
+  write_tet_mesh(tmp / "b.mesh", b);
+  const auto r = test::run_brenier("--quiet volume " + q(tmp / "a.mesh") +
+                                   " --method volume-preserving -o " + q(tmp / "m.mesh") +
+                                   " --report " + q(tmp / "r.json") + " --morph 7 --morph-to " +
+                                   q(tmp / "b.mesh"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const double ball = 4.0 / 3.0 * std::numbers::pi;
+  // Keys A, image(A), image(B), B at frames 0, 2, 4, 6: the ends are the solids scaled to
+  // the ball's volume, the middle frames the two ball images (boundary on the unit sphere).
+  const TetMesh f0 = read_tet_mesh(tmp / "m_000.mesh"), f6 = read_tet_mesh(tmp / "m_006.mesh");
+  EXPECT_EQ(f0.T, a.T);
+  EXPECT_NEAR(tet_volumes(f0.V, a.T).sum(), ball, 1e-9);
+  EXPECT_NEAR(tet_volumes(f6.V, a.T).sum(), ball, 1e-9);
+  // f6 is B up to translation and scale: its x extent over its y extent is B's.
+  const auto extent = [](const Points3& X, int c) { return X.col(c).maxCoeff() - X.col(c).minCoeff(); };
+  EXPECT_NEAR(extent(f6.V, 0) / extent(f6.V, 1), 2.5, 1e-9);
+  EXPECT_EQ(read_tet_mesh(tmp / "m_002.mesh").V, read_tet_mesh(tmp / "m.mesh").V);
+  std::vector<Index> bnd;
+  (void)boundary_surface(a, &bnd);
+  const TetMesh f4 = read_tet_mesh(tmp / "m_004.mesh");
+  for (Index v : bnd) EXPECT_NEAR(f4.V.row(v).norm(), 1.0, 1e-14);
+  EXPECT_GT(tet_signed_volumes(f4.V, a.T).minCoeff(), 0);  // B's image has no inverted tet
+  const TetMesh f3 = read_tet_mesh(tmp / "m_003.mesh");
+  EXPECT_LT((f3.V - 0.5 * (read_tet_mesh(tmp / "m_002.mesh").V + f4.V)).cwiseAbs().maxCoeff(), 1e-12);
+  std::ifstream js(tmp / "r.json");
+  const nlohmann::json j = nlohmann::json::parse(js);
+  EXPECT_EQ(j["morph"]["keys"], 4);
+  EXPECT_EQ(j["morph"]["to_inverted_tets"], 0);
+  // Refusals: a solid with other tets, or --morph-to without --morph.
+  TetMesh c = make_tet_cube({2, 1.0, 0.0, 1});
+  write_tet_mesh(tmp / "c.mesh", c);
+  auto bad = test::run_brenier("volume " + q(tmp / "a.mesh") + " --method volume-preserving -o " +
+                               q(tmp / "x.mesh") + " --morph 3 --morph-to " + q(tmp / "c.mesh"));
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("tets differ"), std::string::npos) << bad.err;
+  EXPECT_FALSE(std::filesystem::exists(tmp / "x.mesh"));
+  bad = test::run_brenier("volume " + q(tmp / "a.mesh") + " --method volume-preserving -o " +
+                          q(tmp / "x.mesh") + " --morph-to " + q(tmp / "b.mesh"));
+  EXPECT_EQ(bad.exit_code, 2);
 }
 
 TEST(VolumePreservingCli, Refusals) {

@@ -113,6 +113,37 @@ TEST(VolumePreserving, ImportanceRegionGetsKTimesItsShare) {
   }
 }
 
+TEST(VolumePreserving, JaggedSphereRegionSharesRecomputedFromTheTets) {
+  // A region selected by tet centroids in a sphere has a jagged border: most of its vertices
+  // are border vertices, where the centroid map splits the mass between the two sides
+  // (before share balancing, a sphere region of hand got 0.83–0.90 of its share).
+  const TetMesh mesh = stretched_cube();
+  const std::vector<Index> region = tets_in_sphere(mesh.V, mesh.T, Vector3d(1.2, 0.5, 0.5), 0.42);
+  const double s = region_share(mesh.V, mesh.T, region);
+  ASSERT_GT(s, 0.03);
+  ASSERT_LT(s, 0.15);
+  std::vector<char> in(mesh.num_tets(), 0);
+  for (Index t : region) in[t] = 1;
+  for (double k : {2.0, 4.0}) {
+    VolumePreservingOptions o;
+    o.tet_importance = tet_importance_from_region(mesh.num_tets(), region, k);
+    const VolumePreservingResult r = volume_preserving_map(mesh, o);
+    EXPECT_LE(r.ot_max_relative_error, 1e-6);
+    EXPECT_EQ(r.inverted_tets, 0) << "k = " << k;
+    const double want = magnified_share(s, k), got = region_share(r.image, mesh.T, region);
+    EXPECT_NEAR(got / want, 1.0, 0.02) << "k = " << k << " input share " << s << " got " << got;
+    // The reported groups (weight 1 and weight k) against the tets.
+    ASSERT_EQ(r.importance_shares.size(), 2u);
+    const ImportanceGroupShare& g = r.importance_shares[1];
+    EXPECT_EQ(g.weight_min, k);
+    EXPECT_EQ(g.tets, static_cast<Index>(region.size()));
+    EXPECT_NEAR(g.wanted, want, 1e-12);
+    EXPECT_NEAR(g.achieved, got, 1e-12);
+    EXPECT_NEAR(r.importance_shares[0].achieved + g.achieved, 1.0, 1e-12);
+    for (Index b : r.boundary.vertices) EXPECT_NEAR(r.image.row(b).norm(), 1.0, 1e-14);
+  }
+}
+
 TEST(VolumePreserving, RefusesOtherCodomains) {
   const TetMesh mesh = make_tet_ball({2, 1.0});
   const BoundaryMap cube = map_boundary(mesh, VolumeCodomain::Cube);

@@ -18,7 +18,9 @@
 //     boundary stops being a sphere;
 //  4. mass correction (`mass_corrections`): the OT is solved again from the previous weights
 //     with νᵢ multiplied by (wanted / achieved vertex volume of the image), which removes part
-//     of the smoothing bias of the centroid step; the iterate with the lowest logV is kept;
+//     of the smoothing bias of the centroid step; the iterate with the lowest logV is kept. A
+//     correction solve may take as many Newton iterations as the first solve took (at least
+//     10), else it stops (a warning says so) and the corrections end there;
 //  5. repair of inverted tets (signed image volume ≤ 0): rounds over the vertices of inverted
 //     tets (after `untangle_rounds` rounds grown by one ring of neighbours, up to
 //     `untangle_max_rings`), each vertex moved with its neighbours fixed: a star with inverted
@@ -32,11 +34,21 @@
 //     move on S² in a tangent chart. What cannot be repaired is counted in `inverted_tets` and
 //     in `warnings`, never hidden;
 //  6. local volume polish (`polish_sweeps`): nonlinear Gauss–Seidel on Σ_t log²(v_t / τ_t),
-//     τ_t = q_t · (image volume), one interior vertex at a time (Newton step on its star, exact
-//     gradient and Gauss–Newton Hessian: v_t is affine in the vertex), every step kept only if
-//     the star's energy decreases, no tet of it inverts and the vertex stays in B³. Moving an
-//     interior vertex keeps its star's total volume, so the image keeps filling the ball. It is
-//     reported as its own stage, like the surface pipeline's area polish.
+//     τ_t = q_t · (image volume), one vertex at a time (Gauss–Newton step on its star, exact
+//     gradient: v_t is affine in the vertex), every step kept only if the star's energy
+//     decreases, no tet of it inverts and the vertex stays in B³. Interior vertices move in
+//     space (their star keeps its total volume, so the image keeps filling the ball), boundary
+//     vertices (`polish_boundary`) on S² in a tangent chart: the centroid map leaves the outer
+//     layer of tets too large and the one below too small, which only boundary moves undo.
+//     It is reported as its own stage, like the surface pipeline's area polish.
+//     With importance, share balancing follows: the centroid map smooths the mass density
+//     over about one ring of the mesh, so a magnified region's image falls short of its share
+//     (on hand, 0.83 of it for k = 4 after the OT, 0.92 after the polish) and vertex-mass
+//     corrections cannot see it (the shortfall is a split inside the stars of the region's
+//     border vertices). The tets are grouped by importance weight (one group per distinct
+//     weight, at most 32; else 16 bins of equal tet counts) and the polish is run again with
+//     each group's targets τ_t scaled by (wanted share / achieved share) of its group, until
+//     every group is within `share_tolerance` (`importance_shares`, `share_rounds`).
 //
 // Crowding: the sphere map squeezes protrusions by orders of magnitude, so the harmonic image
 // of an ear or a limb is a tight cluster of targets that must receive a large share of the
@@ -86,6 +98,21 @@ struct VolumePreservingOptions {
   int untangle_max_rings = 2;
   int polish_sweeps = 100;         ///< local volume polish sweeps (0 = off)
   double polish_tolerance = 1e-5;  ///< stop when logV improves by less than this in a sweep
+  bool polish_boundary = true;     ///< the polish also moves boundary vertices (on S²)
+  /// Share balancing (with importance): polish rounds with each importance group's targets
+  /// scaled by wanted / achieved share, until every group's share is within this relative
+  /// tolerance of its wanted share (or after share_rounds rounds).
+  double share_tolerance = 0.002;
+  int share_rounds = 12;
+};
+
+/// Wanted and achieved share of the ball of one importance group (tets of one weight, or of
+/// one weight bin for a continuous field; see volume_preserving_map).
+struct ImportanceGroupShare {
+  double weight_min = 0, weight_max = 0;  ///< importance weights of the group's tets
+  Index tets = 0;
+  double wanted = 0;    ///< Σ q_t over the group
+  double achieved = 0;  ///< Σ signed image volume over the group / total image volume
 };
 
 /// One stage of the pipeline measured on its image.
@@ -127,7 +154,10 @@ struct VolumePreservingResult {
   long untangle_moves = 0;
   int untangle_rings = 0;            ///< rings the repaired set was grown by
   long polish_moves = 0;
-  int polish_sweeps = 0;
+  int polish_sweeps = 0;     ///< all polish sweeps, share-balancing rounds included
+  int share_rounds = 0;      ///< share-balancing rounds run
+  /// Per importance group (empty without importance or with one weight): shares of `image`.
+  std::vector<ImportanceGroupShare> importance_shares;
 
   double log_volume_harmonic = 0, log_volume_harmonic_sd = 0;
   double log_volume_ot = 0, log_volume_ot_sd = 0;  ///< of image_ot
