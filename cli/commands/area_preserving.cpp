@@ -179,6 +179,7 @@ nlohmann::json area_preserving_report(const SurfaceMesh& mesh, const AreaPreserv
       {"forced_inversions", r.forced_inversions},
       {"untangle_moves", r.untangle_moves},
       {"polish_moves", r.polish_moves},
+      {"polish_lbfgs_iterations", r.polish_lbfgs_iterations},
       {"stages", stages},
       {"seconds", r.seconds},
       {"warnings", r.warnings},
@@ -210,6 +211,7 @@ struct ApArgs {
   double crowding_length = AreaPreservingOptions{}.crowding_length;
   int continuation_steps = AreaPreservingOptions{}.continuation_steps;
   double angle_weight = AreaPreservingOptions{}.polish_angle_weight;
+  int lbfgs = AreaPreservingOptions{}.polish_lbfgs_iterations;
 };
 
 CommandAction make_area_preserving(CLI::App& app, const GlobalOptions& global) {
@@ -236,7 +238,11 @@ CommandAction make_area_preserving(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--mass-corrections", a->corrections, "OT re-solves with corrected masses")
       ->check(CLI::Range(0, 50));
   cmd->add_option("--polish-sweeps", a->polish, "Sweeps of the local area polish (0 = off)")
-      ->check(CLI::Range(0, 1000));
+      ->check(CLI::Range(0, 10000));
+  cmd->add_option("--polish-lbfgs", a->lbfgs,
+                  "Iterations of the global (L-BFGS) stage of the area polish (0 = off)")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
   cmd->add_option("--polish-angle-weight", a->angle_weight,
                   "Weight of the conformal (MIPS) term in the area polish: higher keeps angles "
                   "better, at some cost in area accuracy")
@@ -265,6 +271,7 @@ CommandAction make_area_preserving(CLI::App& app, const GlobalOptions& global) {
     opt.target = parse_conformal_target(a->target);
     opt.mass_corrections = a->corrections;
     opt.polish_sweeps = a->polish;
+    opt.polish_lbfgs_iterations = a->lbfgs;
     opt.spread = a->spread;
     opt.crowding_rounds = a->crowding_rounds;
     opt.crowding_length = a->crowding_length;

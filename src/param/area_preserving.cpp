@@ -416,6 +416,243 @@ PolishStats polish(Work& w, const VectorXd& q, int max_sweeps, double tolerance,
   return st;
 }
 
+/// Global stage of the polish: limited-memory BFGS on the same energy Σ_f log²(a_f / t_f) +
+/// λ·MIPS_f, all vertices at once (the Gauss–Seidel sweeps above remove the face-to-face
+/// error quickly but the smooth, long-range part of it only slowly; on long limbs that part
+/// dominates). Exact gradients: the planar or spherical (Van Oosterom–Strackee) area, and the
+/// MIPS term through ‖J‖²/(2 det J) = Σ_i cot θ_i |e′_i|² / (4 A′) (θ_i the input angles,
+/// e′_i the image edges opposite them, A′ the image (chord) triangle's area). Each vertex
+/// moves in its tangent space (the plane; the tangent of its circle; the tangent plane of S²,
+/// then back onto it); vertices of folded faces stay. A step is kept only when no face folds
+/// and the energy drops (Armijo); the initial inverse Hessian is the Gauss–Newton diagonal
+/// of the area term. Returns the iterations taken.
+struct LbfgsStats {
+  int iterations = 0;
+  double energy_start = 0, energy_end = 0;
+};
+
+LbfgsStats polish_lbfgs(Work& w, const Points3& V, const VectorXd& q, int max_iterations,
+                        double tolerance, double lambda) {
+  LbfgsStats st;
+  const Index n = w.X.rows(), m = w.F->rows();
+  const Triangles& F = *w.F;
+  if (max_iterations <= 0 || n == 0) return st;
+  // active faces: positive now and not forced; vertices of the others are frozen
+  std::vector<char> active(m, 0), frozen(n, 0);
+  double total = 0, qs = 0;
+  for (Index f = 0; f < m; ++f) {
+    if (w.forced[f]) continue;
+    const double a = w.face_area(f);
+    if (a > 0) {
+      active[f] = 1, total += a, qs += q[f];
+    } else {
+      for (int k = 0; k < 3; ++k) frozen[F(f, k)] = 1;
+    }
+  }
+  if (!(total > 0) || !(qs > 0)) return st;
+  VectorXd target(m);
+  for (Index f = 0; f < m; ++f) target[f] = q[f] / qs * total;
+  // cot of the input angle at each corner (opposite the edge between the other two)
+  Eigen::MatrixXd cot(m, 3);
+  for (Index f = 0; f < m; ++f)
+    for (int k = 0; k < 3; ++k) {
+      const Vector3d a = V.row(F(f, k)), b = V.row(F(f, (k + 1) % 3)), c = V.row(F(f, (k + 2) % 3));
+      const Vector3d u = b - a, v = c - a;
+      const double s = u.cross(v).norm();
+      cot(f, k) = s > 0 ? u.dot(v) / s : 0;
+    }
+  for (Index i = 0; i < n; ++i)
+    if (w.vfaces[i].empty()) frozen[i] = 1;
+  const bool sphere = w.sphere;
+  // energy and (projected) gradient at X; +∞ when an active face folds
+  auto evaluate = [&](const Points3& X, Points3* G, VectorXd* diag) {
+    if (G) G->setZero(n, 3);
+    if (diag) diag->setZero(n);
+    double e = 0;
+    for (Index f = 0; f < m; ++f) {
+      if (!active[f]) continue;
+      const Index i0 = F(f, 0), i1 = F(f, 1), i2 = F(f, 2);
+      const Vector3d p0 = X.row(i0), p1 = X.row(i1), p2 = X.row(i2);
+      double a;
+      Vector3d g0, g1, g2;  // ∂a/∂p
+      if (sphere) {
+        const double N = p0.dot(p1.cross(p2));
+        const double D = 1 + p0.dot(p1) + p1.dot(p2) + p2.dot(p0);
+        a = 2 * std::atan2(N, D);
+        const double s = 2 / (N * N + D * D);
+        g0 = s * (D * p1.cross(p2) - N * (p1 + p2));
+        g1 = s * (D * p2.cross(p0) - N * (p2 + p0));
+        g2 = s * (D * p0.cross(p1) - N * (p0 + p1));
+      } else {
+        a = 0.5 * ((p1.x() - p0.x()) * (p2.y() - p0.y()) - (p1.y() - p0.y()) * (p2.x() - p0.x()));
+        g0 = 0.5 * Vector3d(p1.y() - p2.y(), p2.x() - p1.x(), 0);
+        g1 = 0.5 * Vector3d(p2.y() - p0.y(), p0.x() - p2.x(), 0);
+        g2 = 0.5 * Vector3d(p0.y() - p1.y(), p1.x() - p0.x(), 0);
+      }
+      if (!(a > 0)) return kInf;
+      const double l = std::log(a / target[f]);
+      e += l * l;
+      if (G) {
+        const double c = 2 * l / a;
+        G->row(i0) += c * g0.transpose(), G->row(i1) += c * g1.transpose(),
+            G->row(i2) += c * g2.transpose();
+      }
+      if (diag) {
+        const double c = 2 / (a * a);
+        (*diag)[i0] += c * g0.squaredNorm(), (*diag)[i1] += c * g1.squaredNorm(),
+            (*diag)[i2] += c * g2.squaredNorm();
+      }
+      if (lambda > 0) {
+        // chord triangle: A′ and ∂A′/∂p = ½ n̂ × (opposite edge, counter-clockwise)
+        const Vector3d nrm = (p1 - p0).cross(p2 - p0);
+        const double A2 = nrm.norm();
+        if (!(A2 > 0)) return kInf;
+        const Vector3d nh = nrm / A2;
+        const Vector3d e0 = p2 - p1, e1 = p0 - p2, e2 = p1 - p0;  // opposite corners 0, 1, 2
+        const double S = cot(f, 0) * e0.squaredNorm() + cot(f, 1) * e1.squaredNorm() +
+                         cot(f, 2) * e2.squaredNorm();
+        const double A = 0.5 * A2;
+        const double mips = S / (4 * A);
+        e += lambda * (mips - 1);
+        if (G) {
+          // ∂S: corner k's edge e_k runs from p_{k+1} to p_{k+2}
+          Vector3d dS0 = 2 * (cot(f, 1) * e1 - cot(f, 2) * e2);
+          Vector3d dS1 = 2 * (cot(f, 2) * e2 - cot(f, 0) * e0);
+          Vector3d dS2 = 2 * (cot(f, 0) * e0 - cot(f, 1) * e1);
+          const Vector3d dA0 = 0.5 * nh.cross(e0), dA1 = 0.5 * nh.cross(e1),
+                         dA2 = 0.5 * nh.cross(e2);
+          const double u = lambda / (4 * A), v = lambda * S / (4 * A * A);
+          G->row(i0) += (u * dS0 - v * dA0).transpose();
+          G->row(i1) += (u * dS1 - v * dA1).transpose();
+          G->row(i2) += (u * dS2 - v * dA2).transpose();
+        }
+      }
+    }
+    if (G)
+      for (Index i = 0; i < n; ++i) {
+        Vector3d g = G->row(i).transpose();
+        const Vector3d x = X.row(i).transpose();
+        if (frozen[i]) {
+          g.setZero();
+        } else if (sphere) {
+          g -= g.dot(x) * x;
+        } else if (w.loop[i] >= 0) {
+          const Vector2d c = w.center[w.loop[i]];
+          Vector3d t(-(x.y() - c.y()), x.x() - c.x(), 0);
+          const double tn = t.norm();
+          g = tn > 0 ? Vector3d(g.dot(t) / (tn * tn) * t) : Vector3d::Zero();
+        } else {
+          g.z() = 0;
+        }
+        G->row(i) = g.transpose();
+      }
+    return e;
+  };
+  auto retract = [&](Points3& X) {
+    Work& ww = w;
+    std::swap(ww.X, X);
+    for (Index i = 0; i < n; ++i)
+      if (!frozen[i]) ww.project(i);
+    std::swap(ww.X, X);
+  };
+  Points3 G, Gn, Xn;
+  VectorXd diag;
+  double e = evaluate(w.X, &G, &diag);
+  st.energy_start = st.energy_end = e;
+  if (!std::isfinite(e)) return st;
+  // preconditioner: the inverse Gauss–Newton diagonal (floored)
+  VectorXd pre(n);
+  auto set_pre = [&]() {
+    const double mean = diag.sum() / std::max<Index>(1, n);
+    for (Index i = 0; i < n; ++i) pre[i] = 1.0 / std::max(diag[i], 1e-6 * mean + 1e-300);
+  };
+  set_pre();
+  // local scale per vertex (shortest incident image edge) caps each step
+  auto min_edge = [&](const Points3& X) {
+    VectorXd h = VectorXd::Constant(n, kInf);
+    for (Index f = 0; f < m; ++f)
+      for (int k = 0; k < 3; ++k) {
+        const Index a = F(f, k), b = F(f, (k + 1) % 3);
+        const double d = (X.row(a) - X.row(b)).norm();
+        h[a] = std::min(h[a], d), h[b] = std::min(h[b], d);
+      }
+    return h;
+  };
+  VectorXd h = min_edge(w.X);
+  const int mem = 8;
+  std::vector<Points3> S, Y;
+  std::vector<double> rho;
+  double window_start = e;
+  for (int it = 0; it < max_iterations; ++it) {
+    // two-loop recursion with the diagonal initial inverse Hessian
+    Points3 d = -G;
+    std::vector<double> alpha(S.size());
+    for (int k = static_cast<int>(S.size()) - 1; k >= 0; --k) {
+      alpha[k] = rho[k] * (S[k].cwiseProduct(d)).sum();
+      d -= alpha[k] * Y[k];
+    }
+    double gamma = 1;
+    if (!S.empty()) {
+      const Points3& y = Y.back();
+      double yhy = 0;
+      for (Index i = 0; i < n; ++i) yhy += pre[i] * y.row(i).squaredNorm();
+      gamma = yhy > 0 ? 1.0 / (rho.back() * yhy) : 1.0;
+    }
+    for (Index i = 0; i < n; ++i) d.row(i) *= gamma * pre[i];
+    for (std::size_t k = 0; k < S.size(); ++k) {
+      const double beta = rho[k] * (Y[k].cwiseProduct(d)).sum();
+      d += (alpha[k] - beta) * S[k];
+    }
+    double slope = (G.cwiseProduct(d)).sum();
+    if (!(slope < 0)) {  // not a descent direction: restart from the preconditioned gradient
+      S.clear(), Y.clear(), rho.clear();
+      for (Index i = 0; i < n; ++i) d.row(i) = -pre[i] * G.row(i);
+      slope = (G.cwiseProduct(d)).sum();
+      if (!(slope < 0)) break;
+    }
+    double step = 1;
+    for (Index i = 0; i < n; ++i) {
+      const double len = d.row(i).norm();
+      if (len > 0 && std::isfinite(h[i])) step = std::min(step, 0.3 * h[i] / len);
+    }
+    bool accepted = false;
+    double en = kInf;
+    for (int k = 0; k < 30; ++k, step *= 0.5) {
+      Xn = w.X + step * d;
+      retract(Xn);
+      en = evaluate(Xn, nullptr, nullptr);
+      if (en <= e + 1e-4 * step * slope) {
+        accepted = true;
+        break;
+      }
+    }
+    if (!accepted) {
+      if (S.empty()) break;
+      S.clear(), Y.clear(), rho.clear();
+      continue;
+    }
+    VectorXd dn;
+    en = evaluate(Xn, &Gn, &dn);
+    Points3 s = Xn - w.X, y = Gn - G;
+    const double sy = (s.cwiseProduct(y)).sum();
+    if (sy > 1e-300) {
+      if (static_cast<int>(S.size()) == mem) S.erase(S.begin()), Y.erase(Y.begin()), rho.erase(rho.begin());
+      S.push_back(std::move(s)), Y.push_back(std::move(y)), rho.push_back(1.0 / sy);
+    }
+    w.X = Xn, G = Gn, e = en;
+    ++st.iterations;
+    if (st.iterations % 10 == 0) {
+      diag = dn;
+      set_pre();
+      h = min_edge(w.X);
+      if (window_start - e < tolerance * window_start) break;
+      window_start = e;
+    }
+  }
+  st.energy_end = e;
+  return st;
+}
+
 /// Crowding clusters: vertices joined by image edges shorter than `delta` or sharing one
 /// position exactly (union–find). cluster[i] ∈ [0, count); `crowded` = vertices in clusters
 /// of two or more.
@@ -604,6 +841,91 @@ void harmonic_fill(Work& w, const Points3& V, std::vector<char> is_free) {
       }
     }
   }
+}
+
+/// Folded faces (signed area ≤ 0, forced faces aside) among `faces`.
+Index folded_among(const Work& w, const std::vector<Index>& faces) {
+  Index k = 0;
+  for (Index f : faces)
+    if (!w.forced[f] && !(w.face_area(f) > 0)) ++k;
+  return k;
+}
+
+/// Patch repair, for the folds the kernel moves leave: each connected group of vertices of
+/// folded faces, grown by r = 1, 2, … rings, is re-embedded by the Tutte (uniform-Laplacian)
+/// extension of the ring of fixed vertices around it (harmonic_fill); a re-embedding is kept
+/// only when no face it touches is folded (Tutte's theorem: fold-free when the ring is
+/// convex in the chart, which growing rings approach). The number of folded faces never
+/// increases. Returns the vertices re-placed.
+long patch_repair(Work& w, const Points3& V, int max_rings) {
+  const Index n = w.X.rows(), m = w.F->rows();
+  const Triangles& F = *w.F;
+  long moved = 0;
+  for (int pass = 0; pass < 3; ++pass) {
+    std::vector<char> seed(n, 0);
+    bool any = false;
+    for (Index f = 0; f < m; ++f)
+      if (!w.forced[f] && !(w.face_area(f) > 0)) {
+        any = true;
+        for (int k = 0; k < 3; ++k) seed[F(f, k)] = 1;
+      }
+    if (!any) break;
+    std::vector<char> done(n, 0);
+    bool progress = false;
+    for (Index s = 0; s < n; ++s) {
+      if (!seed[s] || done[s]) continue;
+      // the group: seed vertices joined by mesh edges
+      std::vector<Index> group{s};
+      done[s] = 1;
+      for (std::size_t h = 0; h < group.size(); ++h)
+        for (Index u : w.nbrs[group[h]])
+          if (seed[u] && !done[u]) done[u] = 1, group.push_back(u);
+      // still folded? (an earlier group's patch may have fixed it)
+      std::vector<Index> gfaces;
+      for (Index v : group) gfaces.insert(gfaces.end(), w.vfaces[v].begin(), w.vfaces[v].end());
+      if (folded_among(w, gfaces) == 0) continue;
+      std::vector<char> in(n, 0);
+      std::vector<Index> region = group;
+      for (Index v : region) in[v] = 1;
+      for (int r = 1; r <= max_rings; ++r) {
+        const std::size_t old = region.size();
+        for (std::size_t h = 0; h < old; ++h)
+          for (Index u : w.nbrs[region[h]])
+            if (!in[u]) in[u] = 1, region.push_back(u);
+        if (region.size() == old || region.size() * 2 > static_cast<std::size_t>(n)) break;
+        std::vector<Index> faces;
+        for (Index v : region) faces.insert(faces.end(), w.vfaces[v].begin(), w.vfaces[v].end());
+        std::sort(faces.begin(), faces.end());
+        faces.erase(std::unique(faces.begin(), faces.end()), faces.end());
+        const Index before = folded_among(w, faces);
+        Points3 keep(static_cast<Index>(region.size()), 3);
+        for (std::size_t i = 0; i < region.size(); ++i)
+          keep.row(static_cast<Index>(i)) = w.X.row(region[i]);
+        std::vector<char> is_free(n, 0);
+        for (Index v : region) is_free[v] = 1;
+        harmonic_fill(w, V, is_free);
+        if (w.X.allFinite() && folded_among(w, faces) == 0) {
+          moved += static_cast<long>(region.size());
+          progress = progress || before > 0;
+          break;
+        }
+        for (std::size_t i = 0; i < region.size(); ++i)
+          w.X.row(region[i]) = keep.row(static_cast<Index>(i));
+      }
+    }
+    if (!progress) break;
+  }
+  return moved;
+}
+
+/// Flip guard: kernel moves (untangle), then patch re-embeddings for what they leave.
+long repair_folds(Work& w, const Points3& V, const AreaPreservingOptions& options) {
+  long moves = untangle(w, options.untangle_rounds, options.untangle_max_rings);
+  if (w.folded() > 0 && options.patch_max_rings > 0) {
+    moves += patch_repair(w, V, options.patch_max_rings);
+    if (w.folded() > 0) moves += untangle(w, options.untangle_rounds, options.untangle_max_rings);
+  }
+  return moves;
 }
 
 /// Circle domain: inner circles far smaller than their natural radius (circumference = the
@@ -928,7 +1250,7 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
       for (Index i = 0; i < n; ++i) free[i] = cl.size[cl.of[i]] > 1;
       harmonic_fill(w, mesh.V, free);
       if (w.folded() > 0)
-        R.untangle_moves += untangle(w, options.untangle_rounds, options.untangle_max_rings);
+        R.untangle_moves += repair_folds(w, mesh.V, options);
       R.crowding_rounds = round + 1;
       R.stages.push_back({"crowding round " + std::to_string(round + 1) + " (" +
                               std::to_string(cl.crowded) + " crowded vertices in " +
@@ -973,7 +1295,7 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
           w.project(i);
         }
         if (w.folded() > 0)
-          R.untangle_moves += untangle(w, options.untangle_rounds, options.untangle_max_rings);
+          R.untangle_moves += repair_folds(w, mesh.V, options);
         const double la = log_area_mean(w, q);
         std::ostringstream name;
         name << "mass continuation " << step + 1 << " (s = " << std::setprecision(3) << t << ")";
@@ -1152,7 +1474,7 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
   R.folded_before_repair = best_folded;
   if (best_folded > 0) {
     const auto tu = Clock::now();
-    R.untangle_moves = untangle(w, options.untangle_rounds, options.untangle_max_rings);
+    R.untangle_moves = repair_folds(w, mesh.V, options);
     R.stages.push_back({"untangle", log_area_mean(w, q), w.folded(), 0, 0, elapsed_seconds(tu)});
   }
   R.log_area_ot = log_area_mean(w, q);
@@ -1176,6 +1498,14 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
     R.polish_moves = ps.moves;
     R.stages.push_back({"polish (" + std::to_string(ps.sweeps) + " sweeps)", log_area_mean(w, q),
                         w.folded(), 0, 0, elapsed_seconds(tp)});
+    if (options.polish_lbfgs_iterations > 0) {
+      const auto tl = Clock::now();
+      const LbfgsStats ls = polish_lbfgs(w, mesh.V, q, options.polish_lbfgs_iterations,
+                                         options.polish_lbfgs_tolerance, options.polish_angle_weight);
+      R.polish_lbfgs_iterations = ls.iterations;
+      R.stages.push_back({"polish, L-BFGS (" + std::to_string(ls.iterations) + " iterations)",
+                          log_area_mean(w, q), w.folded(), 0, 0, elapsed_seconds(tl)});
+    }
   }
   R.folded_faces = w.folded();
   R.log_area_final = log_area_mean(w, q);

@@ -106,6 +106,28 @@ TEST(AreaPreserving, PlainCentroidMapIsAlreadyCloseAndFlipFree) {
   EXPECT_LT(c.log_area_mean, 0.5 * conformal.log_area_mean) << "conformal " << conformal.log_area_mean;
 }
 
+TEST(AreaPreserving, GlobalPolishStageLowersTheAreaErrorFurther) {
+  // the same map with and without the L-BFGS stage after the sweeps; areas recomputed here
+  const SurfaceMesh mesh = warped_disk(12);
+  AreaPreservingOptions off;
+  off.polish_sweeps = 30;
+  off.polish_lbfgs_iterations = 0;
+  AreaPreservingOptions on = off;
+  on.polish_lbfgs_iterations = 500;
+  const AreaPreservingResult a = area_preserving_map(mesh, off);
+  const AreaPreservingResult b = area_preserving_map(mesh, on);
+  EXPECT_EQ(a.polish_lbfgs_iterations, 0);
+  EXPECT_GT(b.polish_lbfgs_iterations, 0);
+  const AreaCheck ca = check_areas(mesh.V, a.image, mesh.F, false);
+  const AreaCheck cb = check_areas(mesh.V, b.image, mesh.F, false);
+  EXPECT_EQ(ca.flips, 0);
+  EXPECT_EQ(cb.flips, 0);
+  EXPECT_LT(cb.log_area_mean, 0.8 * ca.log_area_mean) << "sweeps only " << ca.log_area_mean;
+  // the boundary stays on the unit circle
+  for (Index v : b.conformal.loops.at(0).vertices)
+    EXPECT_NEAR(std::hypot(b.image(v, 0), b.image(v, 1)), 1.0, 1e-12);
+}
+
 TEST(AreaPreserving, SphereOfAnEllipsoid) {
   SurfaceMesh mesh = make_icosphere({.subdivisions = 3});
   for (Index i = 0; i < mesh.num_vertices(); ++i) mesh.V(i, 2) *= 0.4, mesh.V(i, 0) *= 1.5;

@@ -40,14 +40,21 @@
 //  5. flip guard: faces of the image with signed area ≤ 0 (sphere: det[a, b, c] ≤ 0) are
 //     untangled by moving their vertices, then growing rings around them, into the kernel of
 //     their link polygon (vertex average of the kernel; sphere: in the gnomonic chart;
-//     boundary vertices along their circle), a move that never folds a face; what cannot be
-//     repaired is counted in `folded_faces` and in `warnings`, never hidden;
+//     boundary vertices along their circle), a move that never folds a face; what that
+//     leaves is re-embedded patch by patch (each group of folded vertices grown by 1, 2, …
+//     rings, placed by the Tutte extension of its ring, kept only when it folds nothing:
+//     `patch_max_rings`); what cannot be repaired is counted in `folded_faces` and in
+//     `warnings`, never hidden;
 //  6. local area polish (optional, `polish_sweeps`): nonlinear Gauss–Seidel on the
 //     face-level log area ratios plus a small conformal term, Σ_f log²(a_f / t_f) + λ·MIPS_f
 //     (`polish_angle_weight`), one vertex at a time, every step kept only if no face of the
 //     star folds. OT fixes the area distribution down to the scale of
 //     a vertex star; the centroid step cannot resolve the face-to-face variation of an
 //     irregular mesh's triangle areas, and this step does. It is reported separately.
+//     Then a global stage on the same energy (`polish_lbfgs_iterations`): L-BFGS over all
+//     vertices at once, exact gradients, steps that fold a face rejected; it removes the
+//     smooth, long-range part of the error that the sweeps reduce slowly (camel: logA
+//     0.040 after 300 sweeps, 0.019 after 2000 L-BFGS iterations).
 //
 // Circle domain: an inner circle crowded far below its natural size (a boundary of long
 // input length on a circle of tiny radius, ChineseDragon's inner hole) cannot take its
@@ -154,6 +161,10 @@ struct AreaPreservingOptions {
   /// Untangling: rounds of local averaging before the folded region is grown by one ring.
   int untangle_rounds = 30;
   int untangle_max_rings = 6;
+  /// Patch repair of what the kernel moves leave: each group of folded vertices grown by up
+  /// to this many rings is re-embedded by the Tutte extension of its ring (kept only when
+  /// it folds nothing; 0 = off).
+  int patch_max_rings = 12;
   /// Sweeps of the local area polish (0 = off).
   int polish_sweeps = 300;
   /// Stop the polish when its energy (mean of log² area ratio + λ·MIPS) drops by less
@@ -164,6 +175,12 @@ struct AreaPreservingOptions {
   /// the angles (0 = areas only). Measured on mannequin-devil (300 sweeps): λ = 0 gives
   /// logA 0.016 but QC 37.7; λ = 0.0005 logA 0.018, QC 7.8; λ = 0.002 logA 0.024, QC 6.4.
   double polish_angle_weight = 0.0005;
+  /// Global stage of the polish after the sweeps: L-BFGS iterations on the same energy, all
+  /// vertices at once (0 = off); it removes the smooth, long-range part of the area error
+  /// that the vertex-by-vertex sweeps reduce only slowly. Stops when 10 iterations lower the
+  /// energy by less than polish_lbfgs_tolerance (relative).
+  int polish_lbfgs_iterations = 2000;
+  double polish_lbfgs_tolerance = 1e-4;
 };
 
 /// One stage of the pipeline as measured on the image (logA as in metrics: mean over faces
@@ -220,6 +237,7 @@ struct AreaPreservingResult {
   Index forced_inversions = 0;     ///< circle domain: faces with all 3 vertices on one hole
   long untangle_moves = 0;
   long polish_moves = 0;
+  int polish_lbfgs_iterations = 0;  ///< iterations of the global polish stage
 
   double log_area_ot = 0;      ///< logA after OT (+ corrections), before the polish
   double log_area_final = 0;   ///< logA of `image`
