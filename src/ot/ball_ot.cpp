@@ -372,13 +372,7 @@ BallOtResult solve_ball_ot(const Points3& targets, const VectorXd& masses,
       detail::NewtonFigures G = detail::damped_newton(nu_s, ws, cs, evaluate_trial, so, t_start);
       ++R.continuation_stages;
       remaining -= G.iterations;
-      total.iterations += G.iterations;
-      total.linear_seconds += G.linear_seconds;
-      total.analyze_seconds += G.analyze_seconds;
-      total.factorize_seconds += G.factorize_seconds;
-      total.factorizations += G.factorizations;
-      total.cg_iterations += G.cg_iterations;
-      total.history.insert(total.history.end(), G.history.begin() + 1, G.history.end());
+      detail::add_figures(total, G);
       // Any iterate the loop accepted has no empty cells: progress is kept either way.
       if (G.iterations > 0) {
         w = std::move(ws);
