@@ -32,6 +32,25 @@ using namespace brenier;
 
 using namespace brenier::bench;
 
+namespace {
+
+// n targets uniform on S² (normalized Gaussians) and one U(0, 1) draw each, drawn in that
+// order from one generator seeded with `seed`.
+void random_sphere_targets(int n, unsigned seed, Points3& y, VectorXd& u) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> N(0, 1);
+  std::uniform_real_distribution<double> U01(0, 1);
+  y.resize(n, 3);
+  u.resize(n);
+  for (int i = 0; i < n; ++i) {
+    Eigen::Vector3d v(N(rng), N(rng), N(rng));
+    y.row(i) = v.normalized().transpose();
+    u[i] = U01(rng);
+  }
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   bool large = false;
   double tol = 1e-6;
@@ -155,17 +174,10 @@ int main(int argc, char** argv) {
   if (sphere_n > 0) {
     // Sphere: uniform measure on S², targets uniform on S², masses (1 + 3 [x > 0]) U(0.5,1.5).
     const int n = sphere_n;
-    std::mt19937 rng(99);
-    std::normal_distribution<double> N(0, 1);
-    std::uniform_real_distribution<double> U01(0, 1);
-    Points3 y(n, 3);
-    VectorXd nu(n);
-    for (int i = 0; i < n; ++i) {
-      Eigen::Vector3d v(N(rng), N(rng), N(rng));
-      v.normalize();
-      y.row(i) = v.transpose();
-      nu[i] = (1 + 3 * (v.x() > 0)) * (0.5 + U01(rng));
-    }
+    Points3 y;
+    VectorXd nu;
+    random_sphere_targets(n, 99, y, nu);
+    for (int i = 0; i < n; ++i) nu[i] = (1 + 3 * (y(i, 0) > 0)) * (0.5 + nu[i]);
     double t_diag = INFINITY, t_cells = INFINITY, c_cells = INFINITY;
     for (int r = 0; r < 2; ++r) {
       const double t0 = now();
@@ -221,16 +233,10 @@ int main(int argc, char** argv) {
     VectorXd rho(F.rows());
     for (Index t = 0; t < F.rows(); ++t)
       rho[t] = V(F(t, 0), 2) + V(F(t, 1), 2) + V(F(t, 2), 2) > 0 ? 4.0 : 1.0;
-    std::mt19937 rng(41);
-    std::normal_distribution<double> N(0, 1);
-    std::uniform_real_distribution<double> U01(0, 1);
-    Points3 y(n, 3);
-    VectorXd nu(n);
-    for (int i = 0; i < n; ++i) {
-      Eigen::Vector3d v(N(rng), N(rng), N(rng));
-      y.row(i) = v.normalized().transpose();
-      nu[i] = 0.5 + U01(rng);
-    }
+    Points3 y;
+    VectorXd nu;
+    random_sphere_targets(n, 41, y, nu);
+    nu.array() += 0.5;
     nlohmann::json mesh_runs = nlohmann::json::array();
     for (const bool uneven : {false, true}) {
       const SphericalDomain dom =

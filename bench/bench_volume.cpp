@@ -309,15 +309,19 @@ int main(int argc, char** argv) {
   json out;
   out["benchmark"] = "volume";
   out["solver_tolerance"] = 1e-8;
+  // Prints what was measured so far with the error and gives the exit code of a failed run.
+  const auto fail = [&out](const std::exception& e) {
+    out["error"] = e.what();
+    std::cout << out.dump(2) << '\n';
+    return 3;
+  };
   if (!sweep_model.empty()) {
     try {
       std::cerr << "omega sweep on " << sweep_model << '\n';
       out["omega_sweep"] =
           omega_sweep(sweep_model, model_mesh(sweep_model, dir, quick), sweep_codomain);
     } catch (const std::exception& e) {
-      out["error"] = e.what();
-      std::cout << out.dump(2) << '\n';
-      return 3;
+      return fail(e);
     }
     std::cout << out.dump(2) << '\n';
     return 0;
@@ -437,9 +441,7 @@ int main(int argc, char** argv) {
     }
     out["scaling"] = sc;
   } catch (const std::exception& e) {
-    out["error"] = e.what();
-    std::cout << out.dump(2) << '\n';
-    return 3;
+    return fail(e);
   }
   std::cout << out.dump(2) << '\n';
   return 0;
