@@ -402,8 +402,6 @@ BallOtResult solve_ball_ot(const Points3& targets, const VectorXd& masses,
     }
     R.start += " + mass continuation";
   }
-  R.analyze_seconds = total.analyze_seconds;
-  R.factorize_seconds = total.factorize_seconds;
   detail::fill_result(R, w, cells, total, t_start);
   return R;
 }

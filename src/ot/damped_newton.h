@@ -304,6 +304,8 @@ void fill_result(Result& R, const VectorXd& w, const Cells& cells, const NewtonF
   R.iterations = F.iterations;
   R.history = F.history;
   R.linear_seconds = F.linear_seconds;
+  R.analyze_seconds = F.analyze_seconds;
+  R.factorize_seconds = F.factorize_seconds;
   if constexpr (requires { R.factorizations; }) R.factorizations = F.factorizations;
   if constexpr (requires { R.cg_iterations; }) R.cg_iterations = F.cg_iterations;
   R.weights = w;

@@ -80,8 +80,6 @@ SemiDiscreteOtResult solve_sorted(const PlanarDomain& domain, const Points2& y,
   copt.stop_if_hidden = true;  // a trial with a hidden site is rejected without integrating
   const detail::NewtonFigures F =
       detail::damped_newton(nu, w, cells, evaluate, opt, t_start, &w_low);
-  R.analyze_seconds = F.analyze_seconds;
-  R.factorize_seconds = F.factorize_seconds;
 
   if (opt.keep_polygons) {
     copt.keep_polygons = true;

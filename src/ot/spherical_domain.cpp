@@ -14,6 +14,31 @@
 #include "ot_common.h"
 
 namespace brenier {
+namespace {
+
+void neumaier_add(double& s, double& c, double v) {
+  const double t = s + v;
+  c += std::abs(s) >= std::abs(v) ? (s - t) + v : (v - t) + s;
+  s = t;
+}
+
+/// μ = Σ density_t · area_t (compensated); InputError on a negative or non-finite density or
+/// a zero total.
+double checked_measure(const VectorXd& density, const VectorXd& area, const std::string& what) {
+  double meas = 0, meas_c = 0;
+  for (Index t = 0; t < density.size(); ++t) {
+    const double rho = density[t];
+    if (!(rho >= 0) || !std::isfinite(rho))
+      throw InputError(what + "triangle " + std::to_string(t) + " has an invalid density " +
+                       std::to_string(rho));
+    neumaier_add(meas, meas_c, rho * area[t]);
+  }
+  const double measure = meas + meas_c;
+  if (!(measure > 0)) throw InputError(what + "total measure is zero");
+  return measure;
+}
+
+}  // namespace
 
 SphericalDomain SphericalDomain::uniform() {
   SphericalDomain d;
@@ -49,10 +74,6 @@ SphericalDomain SphericalDomain::triangulated(const Points3& V, const Triangles&
       if (F(t, k) < 0 || F(t, k) >= nv)
         throw InputError(what + "triangle " + std::to_string(t) + " has an invalid vertex index " +
                          std::to_string(F(t, k)));
-    const double rho = d.density_[t];
-    if (!(rho >= 0) || !std::isfinite(rho))
-      throw InputError(what + "triangle " + std::to_string(t) + " has an invalid density " +
-                       std::to_string(rho));
     const Vector3d a = d.V_.row(F(t, 0)), b = d.V_.row(F(t, 1)), c = d.V_.row(F(t, 2));
     const double det = a.dot((b - a).cross(c - a));
     if (det > 0) ++positive;
@@ -87,18 +108,12 @@ SphericalDomain SphericalDomain::triangulated(const Points3& V, const Triangles&
   // Areas, measure (compensated sums), edge normals.
   d.area_.resize(m);
   d.edge_normal_.resize(3 * m, 3);
-  double total = 0, total_c = 0, meas = 0, meas_c = 0;
-  auto add = [](double& s, double& c, double v) {  // Neumaier
-    const double t = s + v;
-    c += std::abs(s) >= std::abs(v) ? (s - t) + v : (v - t) + s;
-    s = t;
-  };
+  double total = 0, total_c = 0;
   for (Index t = 0; t < m; ++t) {
     const Vector3d p[3] = {d.V_.row(d.F_(t, 0)), d.V_.row(d.F_(t, 1)), d.V_.row(d.F_(t, 2))};
     const double A = detail::signed_spherical_triangle_area(p[0], p[1], p[2]);
     d.area_[t] = A;
-    add(total, total_c, A);
-    add(meas, meas_c, d.density_[t] * A);
+    neumaier_add(total, total_c, A);
     for (int k = 0; k < 3; ++k)
       d.edge_normal_.row(3 * t + k) = p[k].cross(p[(k + 1) % 3] - p[k]).normalized().transpose();
   }
@@ -106,8 +121,7 @@ SphericalDomain SphericalDomain::triangulated(const Points3& V, const Triangles&
   if (!(std::abs(total - 4 * M_PI) <= 1e-9 * 4 * M_PI))
     throw InputError(what + "the spherical triangles cover " + std::to_string(total) +
                      ", not 4π (overlapping or missing triangles)");
-  d.measure_ = meas + meas_c;
-  if (!(d.measure_ > 0)) throw InputError(what + "total measure is zero");
+  d.measure_ = checked_measure(d.density_, d.area_, what);
   return d;
 }
 
@@ -118,17 +132,7 @@ SphericalDomain SphericalDomain::with_density(const VectorXd& density) const {
                      std::to_string(F_.rows()) + " triangles");
   SphericalDomain d = *this;
   d.density_ = density;
-  double meas = 0, comp = 0;  // Kahan sum
-  for (Index t = 0; t < F_.rows(); ++t) {
-    if (!(density[t] >= 0) || !std::isfinite(density[t]))
-      throw InputError(what + "triangle " + std::to_string(t) + " has an invalid density " +
-                       std::to_string(density[t]));
-    const double x = density[t] * area_[t] - comp, s = meas + x;
-    comp = (s - meas) - x;
-    meas = s;
-  }
-  d.measure_ = meas;
-  if (!(d.measure_ > 0)) throw InputError(what + "total measure is zero");
+  d.measure_ = checked_measure(density, area_, what);
   return d;
 }
 

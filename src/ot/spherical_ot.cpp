@@ -706,8 +706,6 @@ SphericalOtResult solve_spherical_ot(const SphericalDomain& domain, const Points
   detail::add_figures(total, F);
   total.status = F.status;
   total.err = F.err;
-  R.analyze_seconds = total.analyze_seconds;
-  R.factorize_seconds = total.factorize_seconds;
   detail::fill_result(R, w, cells, total, t_start);
   return R;
 }
