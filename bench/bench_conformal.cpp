@@ -11,7 +11,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <ctime>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -101,9 +100,9 @@ int main(int argc, char** argv) {
         double best = 1e300, best_cpu = 0, best_single = 1e300;
         ConformalResult r;
         for (int k = 0; k < 2; ++k) {
-          const std::clock_t c0 = std::clock();
+          const double c0 = bench::cpu_now();
           r = conformal_map(mesh, target, opt);
-          const double cpu = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+          const double cpu = bench::cpu_now() - c0;
           if (r.seconds < best) best = r.seconds, best_cpu = cpu;
         }
         {
