@@ -549,11 +549,10 @@ LbfgsStats polish_lbfgs(Work& w, const Points3& V, const VectorXd& q, int max_it
     return e;
   };
   auto retract = [&](Points3& X) {
-    Work& ww = w;
-    std::swap(ww.X, X);
+    std::swap(w.X, X);
     for (Index i = 0; i < n; ++i)
-      if (!frozen[i]) ww.project(i);
-    std::swap(ww.X, X);
+      if (!frozen[i]) w.project(i);
+    std::swap(w.X, X);
   };
   Points3 G, Gn, Xn;
   VectorXd diag;
@@ -631,8 +630,10 @@ LbfgsStats polish_lbfgs(Work& w, const Points3& V, const VectorXd& q, int max_it
       S.clear(), Y.clear(), rho.clear();
       continue;
     }
+    // the Gauss–Newton diagonal is only needed where the preconditioner is refreshed
+    const bool refresh = (st.iterations + 1) % 10 == 0;
     VectorXd dn;
-    en = evaluate(Xn, &Gn, &dn);
+    en = evaluate(Xn, &Gn, refresh ? &dn : nullptr);
     Points3 s = Xn - w.X, y = Gn - G;
     const double sy = (s.cwiseProduct(y)).sum();
     if (sy > 1e-300) {
@@ -641,8 +642,8 @@ LbfgsStats polish_lbfgs(Work& w, const Points3& V, const VectorXd& q, int max_it
     }
     w.X = Xn, G = Gn, e = en;
     ++st.iterations;
-    if (st.iterations % 10 == 0) {
-      diag = dn;
+    if (refresh) {
+      diag = std::move(dn);
       set_pre();
       h = min_edge(w.X);
       if (window_start - e < tolerance * window_start) break;
@@ -786,7 +787,6 @@ void harmonic_fill(Work& w, const Points3& V, std::vector<char> is_free) {
     if (!is_free[s] || comp[s] >= 0 || w.nbrs[s].empty()) continue;
     std::vector<Index> verts{s}, ring;
     comp[s] = s;
-    std::vector<char> in_ring;
     for (std::size_t h = 0; h < verts.size(); ++h)
       for (Index u : w.nbrs[verts[h]]) {
         if (is_free[u] && comp[u] < 0) comp[u] = s, verts.push_back(u);
@@ -1216,6 +1216,15 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
       R.ot_iterations += iters;
       return cent;
     };
+    // A solve gave every cluster a finite centroid: each vertex moves to its cluster's.
+    auto move_to_centroids = [&](const Points3& cent, const Clusters& cl, double err) {
+      if (cent.rows() != cl.count || !cent.allFinite() || !(err < 1)) return false;
+      for (Index i = 0; i < n; ++i) {
+        w.X.row(i) = cent.row(cl.of[i]);
+        w.project(i);
+      }
+      return true;
+    };
     for (int round = 0; round < options.crowding_rounds; ++round) {
       const auto tr = Clock::now();
       const Clusters cl = crowd_clusters(w, delta, 4);
@@ -1237,14 +1246,10 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
       double err = 0;
       int iters = 0;
       const Points3 cent = centroids_of(Y, mu, why, err, iters);
-      if (cent.rows() != cl.count || !cent.allFinite() || !(err < 1)) {
+      if (!move_to_centroids(cent, cl, err)) {
         R.warnings.push_back("crowding round " + std::to_string(round + 1) +
                              " stopped: OT failed: " + why);
         break;
-      }
-      for (Index i = 0; i < n; ++i) {
-        w.X.row(i) = cent.row(cl.of[i]);
-        w.project(i);
       }
       std::vector<char> free(n, 0);
       for (Index i = 0; i < n; ++i) free[i] = cl.size[cl.of[i]] > 1;
@@ -1283,16 +1288,12 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
         std::string why;
         double err = 0;
         int iters = 0;
+        const Points3 keep = w.X;
         const Points3 cent = centroids_of(Y, mu, why, err, iters);
-        if (cent.rows() != cl.count || !cent.allFinite() || !(err < 1)) {
+        if (!move_to_centroids(cent, cl, err)) {
           R.warnings.push_back("mass continuation step " + std::to_string(step + 1) +
                                " stopped: OT failed: " + why);
           break;
-        }
-        const Points3 keep = w.X;
-        for (Index i = 0; i < n; ++i) {
-          w.X.row(i) = cent.row(cl.of[i]);
-          w.project(i);
         }
         if (w.folded() > 0)
           R.untangle_moves += repair_folds(w, mesh.V, options);

@@ -138,13 +138,16 @@ double estimate_lambda(const Csr& A, const VectorXd& inv_diag) {
   return std::min(gersh, 1.1 * rq > 0 ? 1.1 * rq : gersh);
 }
 
+// Whether the entry `it` of row i is a strong off-diagonal connection: |a_ij| ≥ θ √(a_ii a_jj).
+bool is_strong(Index i, const Csr::InnerIterator& it, const VectorXd& diag, double theta) {
+  const Index j = static_cast<Index>(it.col());
+  return j != i && std::abs(it.value()) >= theta * std::sqrt(diag(i) * diag(j));
+}
+
 // Greedy aggregation of the strong-connection graph; returns the aggregate of every node.
 std::vector<Index> aggregate(const Csr& A, const VectorXd& diag, double theta, Index& count) {
   const Index n = static_cast<Index>(A.rows());
-  auto strong = [&](Index i, const Csr::InnerIterator& it) {
-    const Index j = static_cast<Index>(it.col());
-    return j != i && std::abs(it.value()) >= theta * std::sqrt(diag(i) * diag(j));
-  };
+  auto strong = [&](Index i, const Csr::InnerIterator& it) { return is_strong(i, it, diag, theta); };
   std::vector<Index> agg(n, -1);
   count = 0;
   for (Index i = 0; i < n; ++i) {  // pass 1: whole free neighbourhoods
@@ -203,19 +206,13 @@ Csr smoothed_prolongator(const Csr& A, const VectorXd& diag, double theta, doubl
   for (Index i = 0; i < n; ++i) {
     touched.clear();
     double dF = 0;
-    for (Csr::InnerIterator it(A, i); it; ++it) {
-      const Index j = static_cast<Index>(it.col());
-      if (j == i || std::abs(it.value()) < theta * std::sqrt(diag(i) * diag(j)))
-        dF += it.value();  // the diagonal and the weak connections
-    }
+    for (Csr::InnerIterator it(A, i); it; ++it)
+      if (!is_strong(i, it, diag, theta)) dF += it.value();  // the diagonal and the weak ones
     if (!(dF > 0)) dF = diag(i);
     const double s = w / dF;
     add(agg[i], 1.0 - s * dF);
-    for (Csr::InnerIterator it(A, i); it; ++it) {
-      const Index j = static_cast<Index>(it.col());
-      if (j != i && std::abs(it.value()) >= theta * std::sqrt(diag(i) * diag(j)))
-        add(agg[j], -s * it.value());
-    }
+    for (Csr::InnerIterator it(A, i); it; ++it)
+      if (is_strong(i, it, diag, theta)) add(agg[it.col()], -s * it.value());
     for (Index a : touched) {
       if (acc[a] != 0) trip.emplace_back(i, a, acc[a]);
       acc[a] = 0;
@@ -254,8 +251,7 @@ struct AmgPreconditioner::Impl {
       rows_apply(A, x, r, &f, &L.inv_diag, 0, 0);
       x += r / theta;
     }
-    d = x;
-    if (!zero_start) d = r / theta;
+    d = r / theta;  // the first step (x = d when zero_start)
     for (int k = 1; k < options.smoother_degree; ++k) {
       rows_apply(A, x, r, &f, &L.inv_diag, 0, 0);  // r = D⁻¹(f − A x)
       const double rho_new = 1 / (2 * sigma - rho);

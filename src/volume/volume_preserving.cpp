@@ -7,10 +7,10 @@
 #include <array>
 #include <chrono>
 #include <cmath>
-#include <functional>
 #include <limits>
 #include <numeric>
 #include <numbers>
+#include <optional>
 #include <type_traits>
 #include <utility>
 
@@ -296,6 +296,18 @@ struct PolishStats {
   int sweeps = 0;
 };
 
+/// Newton step −H⁻¹g with H's eigenvalues floored at 1e-8 of the largest (H positive
+/// semidefinite: Gauss–Newton).
+template <int N>
+Eigen::Matrix<double, N, 1> floored_newton_step(const Eigen::Matrix<double, N, N>& H,
+                                                const Eigen::Matrix<double, N, 1>& g) {
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, N, N>> es(H);
+  Eigen::Matrix<double, N, 1> lam = es.eigenvalues();
+  const double floor = std::max(1e-8 * std::abs(lam.maxCoeff()), 1e-300);
+  for (int k = 0; k < N; ++k) lam[k] = std::max(lam[k], floor);
+  return -es.eigenvectors() * (lam.cwiseInverse().asDiagonal() * (es.eigenvectors().transpose() * g));
+}
+
 /// Nonlinear Gauss–Seidel on Σ_t log²(v_t/τ_t), τ_t = target_t·(image volume at the start of
 /// the sweep): interior vertices move in space (their star keeps its volume), boundary vertices
 /// (when `move_boundary`) on S² in a tangent chart (see the header).
@@ -350,35 +362,28 @@ PolishStats polish(Work& w, const VectorXd& target, int sweeps, double tolerance
       scale /= static_cast<double>(w.nbrs[v].size());
       // Gauss–Newton step in the vertex's parameters: space (3) or the sphere's tangent
       // plane at x (2; the chart's derivative at u = 0 is [e1 e2] since |x| = 1).
-      std::function<Vector3d(double)> trial;
-      const SphereChart chart(x);
+      std::optional<SphereChart> chart;
+      Eigen::Vector2d d2 = Eigen::Vector2d::Zero();
+      Vector3d d3 = Vector3d::Zero();
+      double len = 0;
       if (on_boundary) {
+        chart.emplace(x);
         Eigen::Matrix<double, 3, 2> E;
-        E << chart.e1, chart.e2;
-        const Eigen::Vector2d g2 = E.transpose() * g;
-        Eigen::Matrix2d H2 = E.transpose() * H * E;
-        Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(H2);
-        Eigen::Vector2d lam = es.eigenvalues();
-        const double floor = std::max(1e-8 * std::abs(lam.maxCoeff()), 1e-300);
-        for (int k = 0; k < 2; ++k) lam[k] = std::max(lam[k], floor);
-        Eigen::Vector2d d = -es.eigenvectors() *
-                            (lam.cwiseInverse().asDiagonal() * (es.eigenvectors().transpose() * g2));
-        const double len = d.norm();
-        if (!(len > 0) || !std::isfinite(len)) continue;
-        if (len > 0.3 * scale) d *= 0.3 * scale / len;
-        trial = [&chart, d](double step) { return chart.point(step * d); };
+        E << chart->e1, chart->e2;
+        d2 = floored_newton_step<2>(E.transpose() * H * E, E.transpose() * g);
+        len = d2.norm();
       } else {
-        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(H);
-        Vector3d lam = es.eigenvalues();
-        const double floor = std::max(1e-8 * std::abs(lam.maxCoeff()), 1e-300);
-        for (int k = 0; k < 3; ++k) lam[k] = std::max(lam[k], floor);
-        Vector3d d = -es.eigenvectors() *
-                     (lam.cwiseInverse().asDiagonal() * (es.eigenvectors().transpose() * g));
-        const double len = d.norm();
-        if (!(len > 0) || !std::isfinite(len)) continue;
-        if (len > 0.3 * scale) d *= 0.3 * scale / len;
-        trial = [&x, d](double step) { return Vector3d(x + step * d); };
+        d3 = floored_newton_step<3>(H, g);
+        len = d3.norm();
       }
+      if (!(len > 0) || !std::isfinite(len)) continue;
+      if (len > 0.3 * scale) {
+        d2 *= 0.3 * scale / len;
+        d3 *= 0.3 * scale / len;
+      }
+      auto trial = [&](double step) {
+        return on_boundary ? chart->point(step * d2) : Vector3d(x + step * d3);
+      };
       double step = 1;
       for (int k = 0; k < 12; ++k, step *= 0.5) {
         const Vector3d p = trial(step);

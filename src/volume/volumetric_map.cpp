@@ -786,12 +786,11 @@ Points3 polish_against_reference(const Points3& V, const Tetrahedra& T, const Po
   // a value above `level` or a seed vertex.
   std::vector<char> mark(n, 0);
   std::vector<Index> todo;
-  Eigen::Matrix<double, 4, 3> G;
-  double vol;
+  const TetGeometry geo = tet_geometry(V, T);  // once: the passes revisit the same tets
   for (Index t = 0; t < k; ++t) {
-    if (!tet_gradients(V, T, t, G, vol)) continue;
-    const TetDistortion dx = tet_distortion(X, T, t, G, sx);
-    const TetDistortion dr = tet_distortion(reference, T, t, G, sr);
+    if (!geo.ok[t]) continue;
+    const TetDistortion dx = tet_distortion(X, T, t, geo.G[t], sx);
+    const TetDistortion dr = tet_distortion(reference, T, t, geo.G[t], sr);
     if (!(dx.angle > dr.angle || dx.volume > dr.volume)) continue;
     if (!(dx.angle > level || dx.volume > level) &&
         !(seed[T(t, 0)] || seed[T(t, 1)] || seed[T(t, 2)] || seed[T(t, 3)]))
@@ -807,8 +806,6 @@ Points3 polish_against_reference(const Points3& V, const Tetrahedra& T, const Po
   }
   fig.candidate_vertices = static_cast<Index>(todo.size());
   std::vector<char> moved_ever(n, 0);
-  std::vector<Eigen::Matrix<double, 4, 3>> Gs;
-  std::vector<double> vols;
   std::vector<Index> tets;
   for (int pass = 0; pass < passes && !todo.empty(); ++pass) {
     ++fig.passes;
@@ -817,14 +814,8 @@ Points3 polish_against_reference(const Points3& V, const Tetrahedra& T, const Po
     std::vector<Index> next;
     for (Index v : todo) {
       tets.clear();
-      Gs.clear();
-      vols.clear();
       for (Index q = vt_start[v]; q < vt_start[v + 1]; ++q)
-        if (tet_gradients(V, T, vt[q], G, vol)) {
-          tets.push_back(vt[q]);
-          Gs.push_back(G);
-          vols.push_back(vol);
-        }
+        if (geo.ok[vt[q]]) tets.push_back(vt[q]);
       if (tets.empty()) continue;
       struct Local {
         double angle = 0, volume = 0;
@@ -834,17 +825,18 @@ Points3 polish_against_reference(const Points3& V, const Tetrahedra& T, const Po
       auto eval = [&](const Eigen::RowVector3d& y) {
         X.row(v) = y;
         Local l;
-        for (std::size_t q = 0; q < tets.size(); ++q) {
-          const TetDistortion d = tet_distortion(X, T, tets[q], Gs[q], sx);
-          if (!(vols[q] * d.det / sx3 > min_volume)) {
+        for (const Index t : tets) {
+          const double vt_vol = geo.vol[t];
+          const TetDistortion d = tet_distortion(X, T, t, geo.G[t], sx);
+          if (!(vt_vol * d.det / sx3 > min_volume)) {
             ++l.degenerate;
             continue;
           }
-          l.angle += vols[q] * d.angle;
-          l.volume += vols[q] * d.volume;
+          l.angle += vt_vol * d.angle;
+          l.volume += vt_vol * d.volume;
           if (!d.positive) {
             ++l.inverted;
-            l.inverted_volume += vols[q] * d.det;
+            l.inverted_volume += vt_vol * d.det;
           }
         }
         return l;

@@ -90,9 +90,11 @@ TEST(Multigrid, IterationsStayNearlyConstantUnderRefinement) {
     ASSERT_TRUE(r.status.ok) << r.status.message;
     its.push_back(r.iterations);
     // Jacobi-CG on the same system, for contrast: its count grows like 1/h.
-    VectorXd x;
-    const PcgResult rj = solve_jacobi_pcg(A, VectorXd(B.col(0)), x, po);
-    if (m == 14) EXPECT_GT(rj.iterations, 2 * r.iterations);
+    if (m == 14) {
+      VectorXd x;
+      const PcgResult rj = solve_jacobi_pcg(A, VectorXd(B.col(0)), x, po);
+      EXPECT_GT(rj.iterations, 2 * r.iterations);
+    }
   }
   // 27× the unknowns from m = 4 to m = 14: the AMG count grows by a few iterations at most.
   EXPECT_LE(its[2], its[0] + 8) << its[0] << " " << its[1] << " " << its[2];

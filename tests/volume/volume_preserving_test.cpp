@@ -122,8 +122,6 @@ TEST(VolumePreserving, JaggedSphereRegionSharesRecomputedFromTheTets) {
   const double s = region_share(mesh.V, mesh.T, region);
   ASSERT_GT(s, 0.03);
   ASSERT_LT(s, 0.15);
-  std::vector<char> in(mesh.num_tets(), 0);
-  for (Index t : region) in[t] = 1;
   for (double k : {2.0, 4.0}) {
     VolumePreservingOptions o;
     o.tet_importance = tet_importance_from_region(mesh.num_tets(), region, k);
