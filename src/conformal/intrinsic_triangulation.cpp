@@ -170,7 +170,7 @@ void IntrinsicTriangulation::EdgeLengths::ensure(const IntrinsicTriangulation& T
   compute(T);
 }
 
-bool IntrinsicTriangulation::EdgeLengths::compute(const IntrinsicTriangulation& T) {
+void IntrinsicTriangulation::EdgeLengths::compute(const IntrinsicTriangulation& T) {
   u_at = T.u_;
   flips_at = T.total_flips_;
   const int ne = T.num_edges();
@@ -191,7 +191,6 @@ bool IntrinsicTriangulation::EdgeLengths::compute(const IntrinsicTriangulation& 
       for (int e = r.begin(); e != r.end(); ++e) length[e] = std::exp(log[e] - shift);
     });
   }
-  return scaled;
 }
 
 void IntrinsicTriangulation::EdgeLengths::update(const IntrinsicTriangulation& T, int e) {

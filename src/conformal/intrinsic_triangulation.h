@@ -91,7 +91,7 @@ class IntrinsicTriangulation {
     std::vector<double> u_at;
     long flips_at = -1;
     void ensure(const IntrinsicTriangulation& T);  ///< compute unless current
-    bool compute(const IntrinsicTriangulation& T);
+    void compute(const IntrinsicTriangulation& T);
     void update(const IntrinsicTriangulation& T, int e);  ///< after edge e changed
   };
   TriangleAngles face_angles(int f, const EdgeLengths& L) const;

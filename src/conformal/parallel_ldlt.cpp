@@ -3,7 +3,9 @@
 #include "parallel_ldlt.h"
 
 #include <Eigen/SparseCholesky>
+#include <algorithm>
 #include <string>
+#include <vector>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -12,6 +14,14 @@ namespace brenier::conformal_detail {
 
 struct ParallelLdlt::Impl {
   Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower> ldlt;
+  // pattern of the last analysis (compressed A only): the same pattern skips the ordering
+  std::vector<SparseMatrix::StorageIndex> outer, inner;
+  bool same_pattern(const SparseMatrix& A) const {
+    return A.isCompressed() && outer.size() == static_cast<size_t>(A.outerSize() + 1) &&
+           inner.size() == static_cast<size_t>(A.nonZeros()) &&
+           std::equal(outer.begin(), outer.end(), A.outerIndexPtr()) &&
+           std::equal(inner.begin(), inner.end(), A.innerIndexPtr());
+  }
 };
 
 ParallelLdlt::ParallelLdlt() : impl_(std::make_unique<Impl>()) {}
@@ -24,7 +34,17 @@ Status ParallelLdlt::factorize(const SparseMatrix& A) {
   if (A.rows() != A.cols() || A.rows() == 0)
     return Status::failure("LDLT: matrix is empty or not square");
   auto& ldlt = impl_->ldlt;
-  ldlt.compute(A);
+  if (impl_->same_pattern(A)) {
+    ldlt.factorize(A);
+  } else {
+    impl_->outer.clear();
+    impl_->inner.clear();
+    ldlt.compute(A);
+    if (A.isCompressed()) {
+      impl_->outer.assign(A.outerIndexPtr(), A.outerIndexPtr() + A.outerSize() + 1);
+      impl_->inner.assign(A.innerIndexPtr(), A.innerIndexPtr() + A.nonZeros());
+    }
+  }
   if (ldlt.info() != Eigen::Success)
     return Status::failure("matrix is not positive definite: LDLT hit a zero pivot");
   const VectorXd& D = ldlt.vectorD();

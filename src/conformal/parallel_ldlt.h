@@ -23,6 +23,7 @@ class ParallelLdlt {
   ParallelLdlt& operator=(ParallelLdlt&&) noexcept;
 
   /// Factorizes A (symmetric, stored in full, finite). Fails when a pivot is not positive.
+  /// The ordering of the last analysis is kept while A's (compressed) pattern is unchanged.
   Status factorize(const SparseMatrix& A);
   /// Solves A x = b (b may have several columns) with the last factorization.
   Status solve(const Eigen::Ref<const Eigen::MatrixXd>& b, Eigen::MatrixXd& x) const;

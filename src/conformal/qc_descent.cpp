@@ -365,8 +365,8 @@ class QcObjective {
     return true;
   }
 
-  /// Face f in general (penalty mode). False when the face rejects the image
-  /// (degenerate, or folded without penalty); `fold` reports a face not positively oriented.
+  /// Face f in penalty mode (penalty > 0: planar_term / sphere_term serve penalty 0); folds and
+  /// degenerate faces are accepted (true), `fold` reports a face not positively oriented.
   bool general_term(const Points3& P, Index f, double* g, double penalty, double& energy,
                     bool& fold) const {
     const SourceFace& s = src_[f];
@@ -382,19 +382,13 @@ class QcObjective {
     double orient;
     Vector3d ref = Vector3d::UnitZ();
     if (sphere_) {
-      const Vector3d c = p0 + p1 + p2;
-      // only the sign is needed without penalty (the penalty is planar-only)
-      if (penalty > 0) {
-        ref = c.normalized();
-        orient = n.dot(ref);
-      } else {
-        orient = n.dot(c);
-      }
+      ref = (p0 + p1 + p2).normalized();
+      orient = n.dot(ref);
     } else {
       orient = n.z();
     }
     fold = !(orient > 0);
-    if (!(nn > 0) || (fold && penalty == 0)) return penalty > 0;
+    if (!(nn > 0)) return true;
     const double T = s.gi11 * e1.dot(e1) + 2 * s.gi12 * e1.dot(e2) + s.gi22 * e2.dot(e2);
     const double sq = 2 * s.area / nn;  // 1/√Δ
     const double sv = T * sq;            // K + 1/K
@@ -404,7 +398,7 @@ class QcObjective {
     // replaced by a constant plus a linear push of the signed shape q = 2σ1σ2/(σ1² + σ2²)
     // (same weight for every face): no barrier at the degenerate shape between folded and
     // unfolded.
-    const double q = penalty > 0 ? orient / (s.area * T) : 1.0;
+    const double q = orient / (s.area * T);
     if (q < q0) {
       energy = s.area * k0_ + penalty * mean_area_ * (q0 - q);
       if (g) {
