@@ -3,10 +3,13 @@
 #include "brenier/untangle/untangle.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <memory>
+#include <numbers>
 #include <sstream>
 #include <string>
 
@@ -69,30 +72,62 @@ class Untangler {
   using Grad = Eigen::Matrix<double, D + 1, D>;  // rows: vertices of the element
   using PointsD = Eigen::Matrix<double, Eigen::Dynamic, D, Eigen::RowMajor>;
   using Elements = Eigen::Matrix<Index, Eigen::Dynamic, D + 1, Eigen::RowMajor>;
+  using Vec = Eigen::Matrix<double, D, 1>;
+  using Tangent = Eigen::Matrix<double, D, D - 1>;
 
   Untangler(PointsD& X, const Elements& E, const std::vector<Mat>& reference,
             const std::vector<char>& fixed, const std::vector<double>& weight,
-            const UntangleOptions& options)
+            const UntangleOptions& options, const SlidingConstraints& sliding = {})
       : X_(X), E_(E), fixed_(fixed), options_(options) {
-    validate(reference, weight);
+    validate(reference, weight, sliding);
     const Index n = static_cast<Index>(X.rows());
-    const Index m = static_cast<Index>(E.rows());
-    // Free vertices are the unknowns; elements with a free vertex are the active ones.
+    m_user_ = static_cast<Index>(E.rows());
+    // Free vertices are the unknowns (D coordinates each, D − 1 tangent coordinates for one
+    // sliding on a sphere); elements with a free vertex are the active ones.
     free_of_vertex_.assign(n, -1);
+    dof_start_.assign(1, 0);
     for (Index v = 0; v < n; ++v) {
       if (!fixed_[v]) {
         free_of_vertex_[v] = static_cast<Index>(free_.size());
         free_.push_back(v);
+        const int s = sliding.on.empty() ? -1 : sliding.on[v];
+        slide_.push_back(s);
+        dof_start_.push_back(dof_start_.back() + (s >= 0 ? D - 1 : D));
+        if (s >= 0) {
+          // onto the sphere, radially from its centre
+          const Vec c = sliding.center[s].template head<D>();
+          const Vec p = X_.row(v).transpose() - c;
+          X_.row(v) = (c + sliding.radius[s] * p / p.norm()).transpose();
+        }
       }
     }
+    sphere_center_.resize(sliding.center.size());
+    for (std::size_t s = 0; s < sliding.center.size(); ++s)
+      sphere_center_[s] = sliding.center[s].template head<D>();
+    sphere_radius_ = sliding.radius;
+    base_.assign(free_.size(), Vec::Zero());
+    tangent_.assign(free_.size(), Tangent::Zero());
+
+    // The spheres' centres become fixed vertices n, n+1, … of P_, apexes of the order elements.
+    const Index ns = static_cast<Index>(sphere_center_.size());
+    P_.resize(n + ns, D);
+    P_.topRows(n) = X_;
+    for (Index s = 0; s < ns; ++s) P_.row(n + s) = sphere_center_[s].transpose();
+    fixed_.resize(n + ns, 1);
+    free_of_vertex_.resize(n + ns, -1);
+    std::vector<Mat> refs = reference;
+    std::vector<double> weights = weight;
+    if (!sliding.on.empty()) add_order_elements(sliding, refs, weights);
+    const Index m = static_cast<Index>(E_.rows());
+
     for (Index t = 0; t < m; ++t) {
       bool any_free = false;
-      for (int i = 0; i <= D; ++i) any_free = any_free || !fixed_[E(t, i)];
+      for (int i = 0; i <= D; ++i) any_free = any_free || !fixed_[E_(t, i)];
       if (any_free) active_.push_back(t);
     }
     const Index na = static_cast<Index>(active_.size());
     ref_det_.resize(m);
-    for (Index t = 0; t < m; ++t) ref_det_[t] = reference[t].determinant();
+    for (Index t = 0; t < m; ++t) ref_det_[t] = refs[t].determinant();
 
     // Basis-function gradients B R⁻¹ with B = [−1ᵀ; I], so that J = X_localᵀ G.
     grad_basis_.resize(na);
@@ -100,14 +135,14 @@ class Untangler {
     length_.resize(na);
     for (Index a = 0; a < na; ++a) {
       const Index t = active_[a];
-      const Mat& R = reference[t];
+      const Mat& R = refs[t];
       const double detR = R.determinant();
       Eigen::Matrix<double, D + 1, D> B = Eigen::Matrix<double, D + 1, D>::Zero();
       B.row(0).setConstant(-1.0);
       B.template bottomRows<D>().setIdentity();
       grad_basis_[a] = B * R.inverse();
       const double measure = detR / (D == 2 ? 2.0 : 6.0);
-      weight_[a] = weight.empty() ? measure : weight[t];
+      weight_[a] = weights.empty() ? measure : weights[t];
       length_[a] = std::pow(detR, 1.0 / D);
     }
 
@@ -117,7 +152,7 @@ class Untangler {
     incidence_start_.assign(nf + 1, 0);
     for (Index a = 0; a < na; ++a)
       for (int i = 0; i <= D; ++i) {
-        const Index f = free_of_vertex_[E(active_[a], i)];
+        const Index f = free_of_vertex_[E_(active_[a], i)];
         if (f >= 0) ++incidence_start_[f + 1];
       }
     for (Index f = 0; f < nf; ++f) incidence_start_[f + 1] += incidence_start_[f];
@@ -126,25 +161,24 @@ class Untangler {
     stiffness_.assign(nf, 0.0);
     for (Index a = 0; a < na; ++a)
       for (int i = 0; i <= D; ++i) {
-        const Index f = free_of_vertex_[E(active_[a], i)];
+        const Index f = free_of_vertex_[E_(active_[a], i)];
         if (f < 0) continue;
         incidence_[cursor[f]++] = a * (D + 1) + i;
         stiffness_[f] += weight_[a] / length_[a];
       }
     for (double& s : stiffness_) s = std::max(s, std::numeric_limits<double>::min());
 
-    P_ = X;
     det_.assign(na, 0.0);
     energy_.assign(na, 0.0);
     elem_grad_.resize(na);
   }
 
   // E_ε at the current positions and its gradient (rows of the free vertices; fixed rows 0).
+  // Every vertex is free here (no sliding), so the unknowns are the coordinates.
   double energy_at(double eps, PointsD* gradient) {
     const Index nf = static_cast<Index>(free_.size());
-    VectorXd x(nf * D), g;
-    for (Index f = 0; f < nf; ++f)
-      for (int d = 0; d < D; ++d) x[f * D + d] = X_(free_[f], d);
+    VectorXd x, g;
+    variables_from(X_, x);
     eps_ = eps;
     const double E = evaluate(x, g);
     if (gradient) {
@@ -169,17 +203,19 @@ class Untangler {
       return result;
     }
 
-    VectorXd x(nf * D);
-    for (Index f = 0; f < nf; ++f)
-      for (int d = 0; d < D; ++d) x[f * D + d] = X_(free_[f], d);
+    VectorXd x;
+    variables_from(X_, x);
 
     // ε⁰ = 1 as in the paper's reference code (det J is relative to the reference, ~1 at rest).
     // A fold-free start needs no regularization: ε starts at its floor, and the energy is then
     // the barrier itself, so every accepted step stays fold-free.
     eps_ = active_min_det(x) > 0 ? kMinEpsilon : 1.0;
-    VectorXd g(nf * D);
+    VectorXd g(x.size());
     double E = 0;
     for (int outer = 0; outer < options_.max_outer_iterations; ++outer) {
+      // sliding vertices: tangent coordinates about their current positions, anew each stage
+      scatter(x);
+      variables_from(P_, x);
       const double E_prev = evaluate(x, g);
       if (!std::isfinite(E_prev)) break;  // cannot happen for ε > 0 and finite positions
       result.lbfgs_iterations += lbfgs(x, g, E_prev);
@@ -193,21 +229,34 @@ class Untangler {
                           : kMinEpsilon;
       if (det_min > 0 && std::abs(E_prev - E) / E < options_.energy_tolerance) break;
     }
-    for (Index f = 0; f < nf; ++f)
-      for (int d = 0; d < D; ++d) X_(free_[f], d) = x[f * D + d];
+    scatter(x);
+    for (Index v : free_) X_.row(v) = P_.row(v);
     result.energy = E;
     result.epsilon = eps_;
     result.evaluations = evaluations_;
     count_inverted(X_, result.inverted_after, result.min_det_after, &result.inverted_fixed);
+    result.order_inverted_after = order_inverted();
     result.seconds = elapsed_seconds(t0);
     return result;
   }
 
  private:
+  // Order elements with det ≤ 0 at the positions in P_.
+  Index order_inverted() const {
+    Index k = 0;
+    for (Index t = m_user_; t < static_cast<Index>(E_.rows()); ++t) {
+      Mat Dm;
+      for (int i = 0; i < D; ++i) Dm.col(i) = (P_.row(E_(t, i + 1)) - P_.row(E_(t, 0))).transpose();
+      k += !(Dm.determinant() > 0);
+    }
+    return k;
+  }
+
   // The paper's reference code floors ε at 1e-9 (2D) and 1e-10 (3D).
   static constexpr double kMinEpsilon = D == 2 ? 1e-9 : 1e-10;
 
-  void validate(const std::vector<Mat>& reference, const std::vector<double>& weight) const {
+  void validate(const std::vector<Mat>& reference, const std::vector<double>& weight,
+                const SlidingConstraints& sliding) const {
     const Index n = static_cast<Index>(X_.rows());
     const Index m = static_cast<Index>(E_.rows());
     const char* what = D == 2 ? "untangle_triangles" : "untangle_tetrahedra";
@@ -236,13 +285,163 @@ class Untangler {
       if (!weight.empty() && !(weight[t] >= 0 && std::isfinite(weight[t])))
         fail("weight of element " + std::to_string(t) + " is not a finite number >= 0");
     }
+    if (sliding.on.empty()) return;
+    const std::size_t ns = sliding.center.size();
+    if (static_cast<Index>(sliding.on.size()) != n)
+      fail(std::to_string(sliding.on.size()) + " sliding entries for " + std::to_string(n) +
+           " vertices");
+    if (sliding.radius.size() != ns)
+      fail(std::to_string(sliding.radius.size()) + " sliding radii for " + std::to_string(ns) +
+           " centres");
+    for (std::size_t s = 0; s < ns; ++s)
+      if (!sliding.center[s].allFinite() || !(sliding.radius[s] > 0) ||
+          !std::isfinite(sliding.radius[s]))
+        fail("sliding sphere " + std::to_string(s) + " needs a finite centre and a radius > 0");
+    for (Index v = 0; v < n; ++v) {
+      const int s = sliding.on[v];
+      if (s < -1 || s >= static_cast<int>(ns))
+        fail("vertex " + std::to_string(v) + " slides on sphere " + std::to_string(s) + " of " +
+             std::to_string(ns));
+      if (s >= 0 && !fixed_[v] &&
+          !((X_.row(v).transpose() - sliding.center[s].template head<D>()).norm() > 0))
+        fail("vertex " + std::to_string(v) + " sits at the centre of its sliding sphere " +
+             std::to_string(s));
+    }
+  }
+
+  // Order elements: each boundary facet (2D: edge, 3D: triangle) whose vertices all lie on
+  // sliding sphere s, one of them free, joined to the sphere's centre (vertex n + s of P_).
+  // Oriented as most of the sphere's facets are at the start, with the reference of an evenly
+  // spread boundary and a weight of order_weight × the mean element weight: their barrier keeps
+  // the boundary's central projection onto its sphere locally injective (vertices cannot pass
+  // one another along it), so a fold-free result covers the sphere once.
+  void add_order_elements(const SlidingConstraints& sliding, std::vector<Mat>& refs,
+                          std::vector<double>& weights) {
+    const Index n = static_cast<Index>(X_.rows());
+    const Index ns = static_cast<Index>(sphere_center_.size());
+    using Facet = std::array<Index, D>;
+    // boundary facets: oriented facets of the elements whose reverse is not another's
+    std::map<std::array<Index, D>, Facet> facets;  // sorted vertices → oriented facet
+    for (Index t = 0; t < m_user_; ++t)
+      for (int k = 0; k <= D; ++k) {
+        Facet f;
+        if constexpr (D == 2) {
+          f = {E_(t, (k + 1) % 3), E_(t, (k + 2) % 3)};
+        } else {
+          // face opposite corner k, oriented outward for a positive tet
+          static constexpr int face[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
+          f = {E_(t, face[k][0]), E_(t, face[k][1]), E_(t, face[k][2])};
+        }
+        std::array<Index, D> key = f;
+        std::sort(key.begin(), key.end());
+        auto [it, inserted] = facets.emplace(key, f);
+        if (!inserted) it->second[0] = -1;  // interior: shared by two elements
+      }
+    std::vector<std::vector<Facet>> by_sphere(ns);
+    for (const auto& [key, f] : facets) {
+      if (f[0] < 0) continue;
+      const int s = sliding.on[f[0]];
+      if (s < 0) continue;
+      bool same = true, any_free = false;
+      for (Index v : f) same = same && sliding.on[v] == s, any_free = any_free || !fixed_[v];
+      if (same && any_free) by_sphere[s].push_back(f);
+    }
+    double mean_weight = 0;
+    for (Index t = 0; t < m_user_; ++t)
+      mean_weight += weights.empty() ? refs[t].determinant() / (D == 2 ? 2.0 : 6.0) : weights[t];
+    mean_weight /= std::max<Index>(1, m_user_);
+    if (weights.empty() && sliding.order_weight > 0) {
+      weights.resize(m_user_);
+      for (Index t = 0; t < m_user_; ++t) weights[t] = refs[t].determinant() / (D == 2 ? 2.0 : 6.0);
+    }
+    for (Index s = 0; s < ns; ++s) {
+      const auto& list = by_sphere[s];
+      if (list.empty() || !(sliding.order_weight > 0)) continue;
+      // det of the element (f…, centre)
+      auto det_of = [&](const Facet& f) {
+        Mat Dm;
+        for (int i = 0; i < D; ++i)
+          Dm.col(i) = (P_.row(i + 1 < D ? f[i + 1] : n + s) - P_.row(f[0])).transpose();
+        return Dm.determinant();
+      };
+      Index positive = 0;
+      for (const Facet& f : list) positive += det_of(f) > 0;
+      const bool flip = 2 * positive < static_cast<Index>(list.size());
+      // the reference: an evenly spread facet and the centre, edge matrix from the facet's
+      // first corner (a mirror image where that is negative)
+      const double r = sphere_radius_[s];
+      Mat R;
+      if constexpr (D == 2) {
+        const double alpha = 2 * std::numbers::pi / static_cast<double>(list.size());
+        // a = (r, 0), b = r (cos α, sin α), centre 0: [b − a, −a]
+        R << r * std::cos(alpha) - r, -r, r * std::sin(alpha), 0;
+      } else {
+        // equilateral facet of area 4πr² / facets, the centre at distance h below its centroid
+        const double area = 4 * std::numbers::pi * r * r / static_cast<double>(list.size());
+        const double side = std::sqrt(4 * area / std::sqrt(3.0));
+        const double h = std::sqrt(std::max(r * r - side * side / 3, 0.25 * r * r));
+        R << side, 0.5 * side, 0.5 * side, 0, 0.5 * std::sqrt(3.0) * side,
+            side / (2 * std::sqrt(3.0)), 0, 0, -h;
+      }
+      if (R.determinant() < 0) R.row(1) *= -1;
+      for (const Facet& f : list) {
+        const Index row = E_.rows();
+        E_.conservativeResize(row + 1, Eigen::NoChange);
+        for (int i = 0; i < D; ++i) E_(row, i) = f[i];
+        if (flip) std::swap(E_(row, 0), E_(row, 1));
+        E_(row, D) = n + s;
+        refs.push_back(R);
+        weights.push_back(sliding.order_weight * mean_weight);
+      }
+    }
+  }
+
+  // The unknowns x for positions P: the coordinates of each free vertex; for a sliding vertex,
+  // 0 in the tangent space of its sphere at P (base_ and tangent_ are set to that point).
+  void variables_from(const PointsD& P, VectorXd& x) {
+    const Index nf = static_cast<Index>(free_.size());
+    x.resize(dof_start_[nf]);
+    for (Index f = 0; f < nf; ++f) {
+      const Index v = free_[f], k = dof_start_[f];
+      const int s = slide_[f];
+      if (s < 0) {
+        for (int d = 0; d < D; ++d) x[k + d] = P(v, d);
+        continue;
+      }
+      const Vec y = (P.row(v).transpose() - sphere_center_[s]).normalized();
+      base_[f] = y;
+      if constexpr (D == 2) {
+        tangent_[f] << -y.y(), y.x();
+      } else {
+        int axis = 0;  // the axis least aligned with y
+        for (int d = 1; d < 3; ++d)
+          if (std::abs(y[d]) < std::abs(y[axis])) axis = d;
+        const Vec t1 = y.cross(Vec::Unit(axis)).normalized();
+        tangent_[f].col(0) = t1;
+        tangent_[f].col(1) = y.cross(t1);
+      }
+      x.segment<D - 1>(k).setZero();
+    }
+  }
+
+  // Sliding vertex f at tangent coordinates u: y = base + T u, position c + r y / |y|.
+  Vec sliding_position(Index f, const VectorXd& x, Vec* y_out = nullptr) const {
+    const int s = slide_[f];
+    const Vec y = base_[f] + tangent_[f] * x.segment<D - 1>(dof_start_[f]);
+    if (y_out) *y_out = y;
+    return sphere_center_[s] + sphere_radius_[s] * y / y.norm();
   }
 
   // Positions of all vertices with the free ones taken from x (into P_).
   void scatter(const VectorXd& x) {
     const Index nf = static_cast<Index>(free_.size());
-    for (Index f = 0; f < nf; ++f)
-      for (int d = 0; d < D; ++d) P_(free_[f], d) = x[f * D + d];
+    for (Index f = 0; f < nf; ++f) {
+      if (slide_[f] >= 0) {
+        P_.row(free_[f]) = sliding_position(f, x).transpose();
+      } else {
+        for (int d = 0; d < D; ++d) P_(free_[f], d) = x[dof_start_[f] + d];
+      }
+    }
   }
 
   Mat jacobian(const PointsD& P, Index a) const {
@@ -283,7 +482,7 @@ class Untangler {
     const double E = blocked_sum(energy_);
     if (!std::isfinite(E)) return kInf;
     const Index nf = static_cast<Index>(free_.size());
-    g.resize(nf * D);
+    g.resize(dof_start_[nf]);
     with_threads(options_.threads, [&] {
       tbb::parallel_for(tbb::blocked_range<Index>(0, nf, 2048), [&](const tbb::blocked_range<Index>& r) {
         for (Index f = r.begin(); f < r.end(); ++f) {
@@ -292,7 +491,19 @@ class Untangler {
             const Index code = incidence_[k];
             s += elem_grad_[code / (D + 1)].row(code % (D + 1));
           }
-          for (int d = 0; d < D; ++d) g[f * D + d] = s[d];
+          const Index k0 = dof_start_[f];
+          if (slide_[f] < 0) {
+            for (int d = 0; d < D; ++d) g[k0 + d] = s[d];
+          } else {
+            // chain rule through x = c + r ŷ: dx/du = (r / |y|) (I − ŷŷᵀ) T
+            Vec y;
+            sliding_position(f, x, &y);
+            const double ny = y.norm();
+            const Vec yh = y / ny;
+            const Vec gs = s.transpose();
+            const Vec proj = gs - yh * yh.dot(gs);
+            g.segment<D - 1>(k0) = (sphere_radius_[slide_[f]] / ny) * tangent_[f].transpose() * proj;
+          }
         }
       });
     });
@@ -343,7 +554,7 @@ class Untangler {
     inverted = 0;
     min_det = kInf;
     Index all_fixed = 0;
-    const Index m = static_cast<Index>(E_.rows());
+    const Index m = m_user_;
     for (Index t = 0; t < m; ++t) {
       Mat Dm;
       for (int i = 0; i < D; ++i) Dm.col(i) = (P.row(E_(t, i + 1)) - P.row(E_(t, 0))).transpose();
@@ -387,8 +598,8 @@ class Untangler {
         // First step: move the most-pushed vertex by a tenth of its elements' size.
         double worst = 0;
         for (Index f = 0; f < static_cast<Index>(free_.size()); ++f)
-          for (int dd = 0; dd < D; ++dd)
-            worst = std::max(worst, std::abs(g[f * D + dd]) / stiffness_[f]);
+          for (Index k = dof_start_[f]; k < dof_start_[f + 1]; ++k)
+            worst = std::max(worst, std::abs(g[k]) / stiffness_[f]);
         step0 = worst > 0 ? 0.1 / worst : 1.0;
       }
       for (int i = 0; i < k; ++i) {
@@ -454,17 +665,24 @@ class Untangler {
   bool gradient_small(const VectorXd& g) const {
     const Index nf = static_cast<Index>(free_.size());
     for (Index f = 0; f < nf; ++f)
-      for (int d = 0; d < D; ++d)
-        if (std::abs(g[f * D + d]) > options_.gradient_tolerance * stiffness_[f]) return false;
+      for (Index k = dof_start_[f]; k < dof_start_[f + 1]; ++k)
+        if (std::abs(g[k]) > options_.gradient_tolerance * stiffness_[f]) return false;
     return true;
   }
 
   PointsD& X_;
-  const Elements& E_;
-  const std::vector<char>& fixed_;
+  Elements E_;                 // the user's elements, then the order elements
+  Index m_user_ = 0;           // the user's elements
+  std::vector<char> fixed_;    // per vertex of P_ (the spheres' centres: fixed)
   UntangleOptions options_;
 
   std::vector<Index> free_, free_of_vertex_, active_;
+  std::vector<Index> dof_start_;   // per free vertex: its first unknown (and one past the last)
+  std::vector<int> slide_;         // per free vertex: its sphere, or −1
+  std::vector<Vec> sphere_center_;
+  std::vector<double> sphere_radius_;
+  std::vector<Vec> base_;          // per sliding vertex: unit direction of the stage's base point
+  std::vector<Tangent> tangent_;   // per sliding vertex: orthonormal tangent basis there
   std::vector<Grad> grad_basis_;
   std::vector<double> ref_det_;  // det R_t of every element
   std::vector<double> weight_, length_, stiffness_;
@@ -479,8 +697,8 @@ class Untangler {
 template <int D, class PointsD, class Elements, class Mat>
 UntangleResult untangle_impl(PointsD& X, const Elements& E, const std::vector<Mat>& reference,
                              const std::vector<char>& fixed, const std::vector<double>& weight,
-                             const UntangleOptions& options) {
-  return Untangler<D>(X, E, reference, fixed, weight, options).run();
+                             const UntangleOptions& options, const SlidingConstraints& sliding) {
+  return Untangler<D>(X, E, reference, fixed, weight, options, sliding).run();
 }
 
 }  // namespace
@@ -510,15 +728,17 @@ double untangle_energy(const Points3& X, const Tetrahedra& T,
 UntangleResult untangle_triangles(Points2& X, const Triangles& F,
                                   const std::vector<Eigen::Matrix2d>& reference,
                                   const std::vector<char>& fixed, const std::vector<double>& weight,
-                                  const UntangleOptions& options) {
-  return untangle_impl<2>(X, F, reference, fixed, weight, options);
+                                  const UntangleOptions& options,
+                                  const SlidingConstraints& sliding) {
+  return untangle_impl<2>(X, F, reference, fixed, weight, options, sliding);
 }
 
 UntangleResult untangle_tetrahedra(Points3& X, const Tetrahedra& T,
                                    const std::vector<Eigen::Matrix3d>& reference,
                                    const std::vector<char>& fixed, const std::vector<double>& weight,
-                                   const UntangleOptions& options) {
-  return untangle_impl<3>(X, T, reference, fixed, weight, options);
+                                   const UntangleOptions& options,
+                                   const SlidingConstraints& sliding) {
+  return untangle_impl<3>(X, T, reference, fixed, weight, options, sliding);
 }
 
 namespace {

@@ -3,7 +3,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <random>
 #include <vector>
 
@@ -436,6 +438,148 @@ TEST(Untangle, ResultDoesNotDependOnThreadCount) {
   untangle_triangles(A, p.F, R, p.boundary, {}, o1);
   untangle_triangles(B, p.F, R, p.boundary, {}, o2);
   EXPECT_EQ((A - B).cwiseAbs().maxCoeff(), 0.0);
+}
+
+// A hole's loop bunched on one arc of its circle (as an OT centroid step can leave it) folds
+// the faces around it; sliding on the circle spreads it again, each vertex staying on it.
+TEST(Untangle, LoopSlidingOnItsCircleUnfolds) {
+  AnnulusOptions o;
+  o.inner_radius = 0.3;
+  o.layers = 5;
+  o.segments = 24;
+  const SurfaceMesh m = make_annulus(o);
+  const Points2 rest = m.V.leftCols<2>();
+  const auto R = own_reference(rest, m.F);
+  const Index seg = o.segments, n = rest.rows();
+  std::vector<char> fixed(n, 0);
+  SlidingConstraints sliding;
+  sliding.on.assign(n, -1);
+  sliding.center = {Vector3d::Zero()};
+  sliding.radius = {o.inner_radius};
+  for (Index s = 0; s < seg; ++s) {
+    fixed[o.layers * seg + s] = 1;  // outer circle
+    sliding.on[s] = 0;               // inner circle
+  }
+  // The inner loop bunched towards one point of its circle (angles 2π (s/24)³, still once
+  // around), off it by 5 % radially.
+  Points2 X = rest;
+  const double a0 = std::atan2(rest(0, 1), rest(0, 0));
+  for (Index s = 0; s < seg; ++s) {
+    const double a = a0 + 2 * std::numbers::pi * std::pow(static_cast<double>(s) / seg, 3);
+    X.row(s) = 1.05 * o.inner_radius * Eigen::RowVector2d(std::cos(a), std::sin(a));
+  }
+  ASSERT_GT(count_nonpositive(X, m.F), 5);
+  const UntangleResult r = untangle_triangles(X, m.F, R, fixed, {}, {}, sliding);
+  EXPECT_GT(r.inverted_before, 0);
+  EXPECT_EQ(r.inverted_after, 0);
+  EXPECT_EQ(r.order_inverted_after, 0);
+  EXPECT_EQ(count_nonpositive(X, m.F), 0);
+  // on the circle, in their original cyclic order, the outer circle untouched
+  std::vector<double> angle(seg);
+  for (Index s = 0; s < seg; ++s) {
+    EXPECT_NEAR(X.row(s).norm(), o.inner_radius, 1e-12);
+    angle[s] = std::atan2(X(s, 1), X(s, 0));
+  }
+  // once around, spread again: every gap near the even one (the reference's)
+  const double even = 2 * std::numbers::pi / seg;
+  double total = 0;
+  for (Index s = 0; s < seg; ++s) {
+    double d = angle[(s + 1) % seg] - angle[s];
+    while (d <= -std::numbers::pi) d += 2 * std::numbers::pi;
+    while (d > std::numbers::pi) d -= 2 * std::numbers::pi;
+    EXPECT_GT(d, 0.5 * even) << "loop vertex " << s;
+    EXPECT_LT(d, 1.5 * even) << "loop vertex " << s;
+    total += d;
+  }
+  EXPECT_NEAR(total, 2 * std::numbers::pi, 1e-9);
+  for (Index s = 0; s < seg; ++s) {
+    EXPECT_EQ(X(o.layers * seg + s, 0), rest(o.layers * seg + s, 0));
+    EXPECT_EQ(X(o.layers * seg + s, 1), rest(o.layers * seg + s, 1));
+  }
+}
+
+// A map already at its reference stays put with its loops sliding (the tangent-coordinate
+// gradient vanishes there) and with the order elements added.
+TEST(Untangle, SlidingReferenceConfigurationStaysPut) {
+  AnnulusOptions o;
+  o.inner_radius = 0.4;
+  o.layers = 4;
+  o.segments = 20;
+  o.jitter = 0.1;
+  const SurfaceMesh m = make_annulus(o);
+  Points2 X = m.V.leftCols<2>();
+  const auto R = own_reference(X, m.F);
+  const Points2 start = X;
+  std::vector<char> fixed(X.rows(), 0);
+  SlidingConstraints sliding;
+  sliding.on.assign(X.rows(), -1);
+  sliding.center = {Vector3d::Zero(), Vector3d::Zero()};
+  sliding.radius = {o.inner_radius, 1.0};
+  for (Index s = 0; s < o.segments; ++s) {
+    sliding.on[s] = 0;
+    sliding.on[o.layers * o.segments + s] = 1;
+  }
+  sliding.order_weight = 0;  // the order elements' even spread is not this jittered rest
+  const UntangleResult r = untangle_triangles(X, m.F, R, fixed, {}, {}, sliding);
+  EXPECT_EQ(r.inverted_after, 0);
+  EXPECT_LT((X - start).cwiseAbs().maxCoeff(), 1e-6);
+}
+
+// The boundary of a ball crowded towards its north pole inverts tets under the cap; with the
+// boundary vertices sliding on the sphere the untangler unfolds them, keeping |x| = 1.
+TEST(Untangle, BoundarySlidingOnTheSphereUnfoldsABall) {
+  TetBallOptions o;
+  o.half_cells = 3;
+  TetMesh m = make_tet_ball(o);
+  const auto R = own_reference(m.V, m.T);
+  const Index n = m.V.rows();
+  std::vector<char> fixed(n, 0);
+  SlidingConstraints sliding;
+  sliding.on.assign(n, -1);
+  sliding.center = {Vector3d::Zero()};
+  sliding.radius = {1.0};
+  for (Index v = 0; v < n; ++v) {
+    const Vector3d p = m.V.row(v);
+    if (p.norm() < 1 - 1e-9) continue;
+    sliding.on[v] = 0;
+    if (p.z() > 0) {  // polar angle halved: the upper hemisphere bunched at the pole
+      const double phi = std::acos(std::clamp(p.z(), -1.0, 1.0)), lon = std::atan2(p.y(), p.x());
+      const double q = 0.4 * phi;
+      m.V.row(v) = Eigen::RowVector3d(std::sin(q) * std::cos(lon), std::sin(q) * std::sin(lon),
+                                      std::cos(q));
+    }
+  }
+  ASSERT_GT(count_nonpositive(m.V, m.T), 5);
+  const UntangleResult r = untangle_tetrahedra(m.V, m.T, R, fixed, {}, {}, sliding);
+  EXPECT_EQ(r.inverted_after, 0);
+  EXPECT_EQ(r.order_inverted_after, 0);
+  EXPECT_EQ(count_nonpositive(m.V, m.T), 0);
+  for (Index v = 0; v < n; ++v)
+    if (sliding.on[v] == 0) EXPECT_NEAR(m.V.row(v).norm(), 1.0, 1e-12) << "vertex " << v;
+}
+
+TEST(Untangle, InvalidSlidingThrows) {
+  Planar p = planar_grid(3);
+  const auto R = own_reference(p.X, p.F);
+  const Index n = p.X.rows();
+  auto attempt = [&](const SlidingConstraints& s) {
+    Points2 X = p.X;
+    untangle_triangles(X, p.F, R, p.boundary, {}, {}, s);
+  };
+  SlidingConstraints s;
+  s.on.assign(n - 1, -1);
+  s.center = {Vector3d::Zero()};
+  s.radius = {1.0};
+  EXPECT_THROW(attempt(s), InputError);  // one entry short
+  s.on.assign(n, -1);
+  s.on[5] = 1;
+  EXPECT_THROW(attempt(s), InputError);  // no sphere 1
+  s.on[5] = 0;
+  s.radius = {0.0};
+  EXPECT_THROW(attempt(s), InputError);  // radius 0
+  s.radius = {1.0};
+  s.center = {Vector3d(p.X(5, 0), p.X(5, 1), 0)};
+  EXPECT_THROW(attempt(s), InputError);  // vertex at the centre
 }
 
 }  // namespace

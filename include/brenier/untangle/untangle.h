@@ -53,10 +53,36 @@ struct UntangleOptions {
   int threads = 0;
 };
 
+/// Vertices that slide on spheres (2D: circles) instead of being free or fixed: a vertex v
+/// with fixed[v] == 0 and on[v] = s ≥ 0 stays on the sphere of centre center[s] (2D: its x, y)
+/// and radius radius[s] > 0; it is projected onto it first (radially from the centre), then
+/// moves only along it. on empty: no sliding vertex. Used to untangle maps whose boundary must
+/// stay on the unit circle, the circles of a circle domain, or the unit sphere bounding a ball
+/// while its vertices redistribute along it.
+///
+/// Sliding alone would let boundary vertices pass one another along their sphere (every element
+/// positive, yet the boundary folded over itself and interior vertices across it). So each
+/// boundary edge (2D) or boundary triangle (3D) whose vertices all lie on sphere s is joined to
+/// the sphere's centre by an order element, oriented as most of them are at the start, whose
+/// barrier keeps the boundary's central projection onto the sphere locally injective: a
+/// fold-free result has each such boundary covering its sphere once, in its original order.
+/// Order elements weigh order_weight × the mean element weight and are not counted as inverted
+/// elements in the result.
+struct SlidingConstraints {
+  std::vector<int> on;                 ///< per vertex: its sphere, or −1 (none)
+  std::vector<Eigen::Vector3d> center;  ///< per sphere
+  std::vector<double> radius;          ///< per sphere
+  double order_weight = 1e-2;          ///< 0: no order elements
+};
+
 struct UntangleResult {
   Index inverted_before = 0;  ///< elements with det J ≤ 0 at the start
   Index inverted_after = 0;   ///< elements with det J ≤ 0 at the end (0: fold-free)
   Index inverted_fixed = 0;   ///< of inverted_after, elements with every vertex fixed
+  /// Order elements (see SlidingConstraints) with det ≤ 0 at the end: > 0 means a sliding
+  /// boundary still folds over itself along its sphere (e.g. it started winding around its
+  /// centre other than once), although its real elements may all be positive.
+  Index order_inverted_after = 0;
   double min_det_before = 0;  ///< min over elements of det J at the start
   double min_det_after = 0;   ///< min over elements of det J at the end
   double energy = 0;          ///< E_ε at the end (ε as last used)
@@ -74,7 +100,8 @@ UntangleResult untangle_triangles(Points2& X, const Triangles& F,
                                   const std::vector<Eigen::Matrix2d>& reference,
                                   const std::vector<char>& fixed,
                                   const std::vector<double>& weight = {},
-                                  const UntangleOptions& options = {});
+                                  const UntangleOptions& options = {},
+                                  const SlidingConstraints& sliding = {});
 
 /// Tetrahedra: X (n×3) is moved in place (free vertices only). reference[t] is the 3×3 edge
 /// matrix [p1−p0, p2−p0, p3−p0] of tet t's reference (det > 0: positively oriented).
@@ -83,7 +110,8 @@ UntangleResult untangle_tetrahedra(Points3& X, const Tetrahedra& T,
                                    const std::vector<Eigen::Matrix3d>& reference,
                                    const std::vector<char>& fixed,
                                    const std::vector<double>& weight = {},
-                                   const UntangleOptions& options = {});
+                                   const UntangleOptions& options = {},
+                                   const SlidingConstraints& sliding = {});
 
 /// E_ε of the map X (every vertex free) for this θ and ε, with the user's weights (empty: the
 /// reference areas); `gradient`, when given, receives dE_ε/dX (n×2). +∞ where a term is not
