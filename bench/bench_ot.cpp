@@ -1,15 +1,19 @@
 // Benchmark of planar semi-discrete OT in the unit disk: N targets with non-uniform masses,
-// iterations, seconds, peak memory, and the solve time over one power-diagram construction.
+// iterations, seconds, peak memory, and the solve time over one power-diagram construction
+// (the library's generic build, CGAL's own spatial sort; and, for comparison, the presorted
+// hinted insertion the solve uses for each of its diagrams).
 // Then 1e5 targets from a 1:1000-contrast density to 1e-9, the sphere (uniform measure on
 // S²) with 1e5 targets, and a spherical triangulation with a per-triangle density (4:1
 // between the hemispheres) beside the same mesh with density 1.
 // Usage: bench_ot [--large] [--tol T] [--n N[,N...]] [--contrast-n C] [--sphere-n M]
 //                 [--sphere-mesh-n K] [--sphere-mesh-levels L]
+//                 [--linear automatic|cholesky|multigrid]
 // (default N = 1e3, 1e4, 1e5; --large adds 1e6; --n runs the listed planar sizes, --n -1
 // none; --contrast-n / --sphere-n / --sphere-mesh-n 0 skip those cases; the mesh is the
 // octahedron subdivided L times, default K = 2000 targets on L = 5: 8192 triangles).
 // JSON on stdout.
 // SPDX-License-Identifier: GPL-3.0-or-later
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -21,6 +25,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "brenier/ot/power_cells.h"
 #include "brenier/ot/semi_discrete_ot.h"
@@ -56,6 +61,8 @@ int main(int argc, char** argv) {
   double tol = 1e-6;
   std::vector<int> only;
   int sphere_n = 100000, contrast_n = 100000, sphere_mesh_n = 2000, sphere_mesh_levels = 5;
+  OtLinearSolver linear = OtLinearSolver::Automatic;
+  std::string linear_name = "automatic";
   for (int k = 1; k < argc; ++k) {
     if (!std::strcmp(argv[k], "--large")) large = true;
     else if (!std::strcmp(argv[k], "--tol") && k + 1 < argc) tol = std::atof(argv[++k]);
@@ -69,6 +76,17 @@ int main(int argc, char** argv) {
       sphere_mesh_n = std::atoi(argv[++k]);
     else if (!std::strcmp(argv[k], "--sphere-mesh-levels") && k + 1 < argc)
       sphere_mesh_levels = std::atoi(argv[++k]);
+    else if (!std::strcmp(argv[k], "--linear") && k + 1 < argc) {
+      linear_name = argv[++k];
+      if (linear_name == "cholesky")
+        linear = OtLinearSolver::Cholesky;
+      else if (linear_name == "multigrid")
+        linear = OtLinearSolver::Multigrid;
+      else if (linear_name != "automatic") {
+        std::cerr << "bench_ot: --linear takes automatic, cholesky or multigrid\n";
+        return 1;
+      }
+    }
   }
   std::vector<int> sizes{1000, 10000, 100000};
   if (large) sizes.push_back(1000000);
@@ -83,6 +101,7 @@ int main(int argc, char** argv) {
       "unit disk, uniform source; N targets uniform in the disk, masses (1 + 5|y|^2) * U(0.5,1.5); "
       "damped Newton from w = 0 to the given max relative mass error";
   out["tolerance"] = tol;
+  out["linear_solver"] = linear_name;
   out["hardware_threads"] = std::thread::hardware_concurrency();
   out["note"] =
       "wall-clock ratios depend on machine load; the cpu ratio counts the CPU time of all "
@@ -114,8 +133,20 @@ int main(int argc, char** argv) {
       const auto C = compute_power_cells(dom, y, VectorXd::Zero(n));
       t_cells = std::min(t_cells, now() - t0);
     }
+    // The construction the solve repeats: the sites renumbered along a Hilbert curve once,
+    // then inserted in that order, each from the previous one (best of 3, the sort included).
+    double c_sorted = INFINITY;
+    for (int r = 0; r < 3; ++r) {
+      const double c0 = cpu_now();
+      const std::vector<Index> order = spatial_sort_order(y);
+      Points2 ys(n, 2);
+      for (int k = 0; k < n; ++k) ys.row(k) = y.row(order[k]);
+      const auto D = PowerDiagram2::build(ys, VectorXd::Zero(n), true);
+      c_sorted = std::min(c_sorted, cpu_now() - c0);
+    }
     SemiDiscreteOtOptions o;
     o.tolerance = tol;
+    o.linear_solver = linear;
     const double t0 = now();
     const double c0 = cpu_now();
     const auto R = solve_semi_discrete_ot(dom, y, nu, o);
@@ -123,8 +154,11 @@ int main(int argc, char** argv) {
     const double c_solve = cpu_now() - c0;
     nlohmann::json run =
         ot_run_json(n, R, dom.measure(), {t_solve, c_solve, t_diag, c_diag, t_cells});
+    run["one_sorted_diagram_cpu_seconds"] = c_sorted;
+    run["ratio_solve_to_one_sorted_diagram_cpu"] = c_solve / c_sorted;
     run["cholmod_factorizations"] = R.factorizations;
     run["preconditioned_cg_iterations"] = R.cg_iterations;
+    run["multigrid_setups"] = R.multigrid_setups;
     std::cerr << "bench_ot: n = " << n << ": " << R.iterations << " iterations, " << t_solve
               << " s, ratio " << t_solve / t_diag << "\n";
     runs.push_back(run);
@@ -148,6 +182,7 @@ int main(int argc, char** argv) {
     }
     SemiDiscreteOtOptions o;
     o.tolerance = 1e-9;
+    o.linear_solver = linear;
     const double t0 = now();
     const auto R = solve_semi_discrete_ot(dom, y, nu, o);
     const double t_solve = now() - t0;
@@ -166,6 +201,7 @@ int main(int argc, char** argv) {
     run["history_max_relative_error_and_step"] = hist;
     run["cholmod_factorizations"] = R.factorizations;
     run["preconditioned_cg_iterations"] = R.cg_iterations;
+    run["multigrid_setups"] = R.multigrid_setups;
     run["solve_seconds"] = t_solve;
     std::cerr << "bench_ot: contrast n = " << n << ": " << R.iterations << " iterations, "
               << t_solve << " s\n";
@@ -189,6 +225,7 @@ int main(int argc, char** argv) {
     }
     SemiDiscreteOtOptions o;
     o.tolerance = tol;
+    o.linear_solver = linear;
     const double t0 = now();
     const double c0 = cpu_now();
     const auto R = solve_spherical_ot(y, nu, o);
@@ -214,6 +251,7 @@ int main(int argc, char** argv) {
     run["ratio_solve_to_one_evaluation_cpu"] = c_solve / c_cells;
     run["cholmod_factorizations"] = R.factorizations;
     run["preconditioned_cg_iterations"] = R.cg_iterations;
+    run["multigrid_setups"] = R.multigrid_setups;
     nlohmann::json hist = nlohmann::json::array();
     for (const auto& h : R.history) hist.push_back({h.max_relative_error, h.step, h.halvings});
     run["history_max_relative_error_step_halvings"] = hist;
@@ -252,6 +290,7 @@ int main(int argc, char** argv) {
       }
       SemiDiscreteOtOptions o;
       o.tolerance = tol;
+    o.linear_solver = linear;
       const double t0 = now(), c0 = cpu_now();
       const auto R = solve_spherical_ot(dom, y, nu, o);
       t.solve = now() - t0;
@@ -266,6 +305,8 @@ int main(int argc, char** argv) {
       run["triangles"] = F.rows();
       run["cholmod_factorizations"] = R.factorizations;
       run["preconditioned_cg_iterations"] = R.cg_iterations;
+      run["multigrid_setups"] = R.multigrid_setups;
+    run["multigrid_setups"] = R.multigrid_setups;
       run["continuation_stages"] = R.continuation_stages;
       std::cerr << "bench_ot: sphere mesh (" << (uneven ? "4:1" : "uniform") << ") n = " << n
                 << ": " << R.iterations << " iterations, " << R.diagrams << " diagrams, "

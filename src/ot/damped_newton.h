@@ -99,12 +99,15 @@ struct NewtonFigures {
 class NewtonLinearSolver {
  public:
   /// Resolves the method once (later calls keep it): Automatic takes multigrid for
-  /// volumetric diagrams (mean degree > 8) of ≥ kMultigridSites sites.
+  /// volumetric diagrams (mean degree > 8) of ≥ kMultigridSites sites and for surface
+  /// diagrams (planar, spherical) of ≥ kSurfaceMultigridSites sites.
   void configure(OtLinearSolver choice, Index n, double mean_degree) {
     if (configured_) return;
     configured_ = true;
+    const bool volumetric = mean_degree > 8;
     multigrid_ = choice == OtLinearSolver::Multigrid ||
-                 (choice == OtLinearSolver::Automatic && mean_degree > 8 && n >= kMultigridSites);
+                 (choice == OtLinearSolver::Automatic &&
+                  n >= (volumetric ? kMultigridSites : kSurfaceMultigridSites));
     // Surface triangulations (planar and spherical diagrams, mean degree ≤ 6): CHOLMOD's own
     // choice, simplicial until the factor is large enough for dense blocks to pay;
     // volumetric ones (mean degree ~15): supernodal.
@@ -114,6 +117,10 @@ class NewtonLinearSolver {
     chol_ = SpdSolver(so);
   }
   static constexpr Index kMultigridSites = 8000;
+  /// Surface diagrams: the Cholesky factor grows as n log n and CG on it costs two sweeps of
+  /// the factor per iteration; from a few 10⁴ sites on, the AMG V-cycle is cheaper (and at
+  /// 10⁶ sites needs ~30 % less memory).
+  static constexpr Index kSurfaceMultigridSites = 20000;
 
   bool multigrid() const { return multigrid_; }
   /// Whether a preconditioner is held.
@@ -234,8 +241,9 @@ decltype(auto) evaluate_weights(Evaluate& evaluate, const VectorXd& w, const Vec
 ///
 /// Linear algebra (NewtonLinearSolver, options.linear_solver): an inexact Newton step by
 /// preconditioned conjugate gradients, max_i |(Hδ − r)_i| / ν_i ≤ θ = max(min(0.1, 0.01 e,
-/// e²), 0.01 tol) for the current max relative error e (far from the solution the linearized
-/// masses stay within 10 % of ν, near it the convergence stays quadratic). Cholesky: the
+/// e²), 0.1 tol) for the current max relative error e (far from the solution the linearized
+/// masses stay within 10 % of ν, near it the convergence stays quadratic; the last step
+/// needs its residual only a decade below the tolerance, not at e²). Cholesky: the
 /// first system is factorized and solved exactly, later ones by CG preconditioned with the
 /// factor held; Multigrid: every system by CG preconditioned with the AMG hierarchy held
 /// (built from the first). The preconditioner is rebuilt from the current matrix when CG on
@@ -314,7 +322,7 @@ NewtonFigures damped_newton(const VectorXd& nu, VectorXd& w, Cells& cells, Evalu
     VectorXd rhs = nu - cells.mass;
     rhs -= (rhs.sum() / nu.sum()) * nu;
     const double e = F.err.max_rel;
-    const double theta = std::max(std::min({0.1, 0.01 * e, e * e}), 0.01 * opt.tolerance);
+    const double theta = std::max(std::min({0.1, 0.01 * e, e * e}), 0.1 * opt.tolerance);
     VectorXd delta;
     // The step is not final when it came from a preconditioner of an earlier matrix
     // (stale), or from a multigrid CG to θ.

@@ -273,7 +273,7 @@ PowerCells compute_power_cells(const PlanarDomain& domain, const Points2& y, con
                      " sites");
   const double* wlo = w_low.size() == n ? w_low.data() : nullptr;
   PowerCells R;
-  R.diagram = PowerDiagram2::build(y, w, options.sites_spatially_sorted);
+  R.diagram = PowerDiagram2::build(y, w, options.sites_spatially_sorted, options.stop_if_hidden);
   R.diagram_seconds = R.diagram.seconds;
   const auto t0 = Clock::now();
   const PowerDiagram2& D = R.diagram;

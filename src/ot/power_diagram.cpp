@@ -36,7 +36,8 @@ Index PowerDiagram2::num_hidden() const {
 }
 
 PowerDiagram2 PowerDiagram2::build(const Points2& sites, const VectorXd& weights,
-                                   bool sites_spatially_sorted) {
+                                   bool sites_spatially_sorted,
+                                   bool neighbors_only_if_all_visible) {
   const auto t0 = std::chrono::steady_clock::now();
   const Index n = sites.rows();
   PowerDiagram2 d;
@@ -67,6 +68,10 @@ PowerDiagram2 PowerDiagram2::build(const Points2& sites, const VectorXd& weights
   for (auto v = rt.finite_vertices_begin(); v != rt.finite_vertices_end(); ++v) {
     d.hidden[v->info()] = 0;
     vertex[v->info()] = v;
+  }
+  if (neighbors_only_if_all_visible && static_cast<Index>(rt.number_of_vertices()) < n) {
+    d.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return d;
   }
   if (rt.dimension() == 2) {
     // Neighbours by circulating around each vertex (sorted per vertex: degrees are small).

@@ -44,8 +44,11 @@ constexpr double kTwoPi = 2 * M_PI;
 constexpr double kOriginMargin = 0.25;
 constexpr Index kOriginTag = -1, kTriangleTag = -2;
 
-/// Regular triangulation of the weighted targets plus the origin (index n).
-PowerDiagram2 build_sphere_diagram(const Points3& y, const VectorXd& w, double origin_weight) {
+/// Regular triangulation of the weighted targets plus the origin (index n). With
+/// stop_if_hidden, a triangulation that hides a target comes back with `hidden` filled and
+/// no neighbour lists (a Newton trial that will be rejected needs no more).
+PowerDiagram2 build_sphere_diagram(const Points3& y, const VectorXd& w, double origin_weight,
+                                   bool stop_if_hidden) {
   const auto t0 = Clock::now();
   const Index n = y.rows();
   PowerDiagram2 d;
@@ -59,8 +62,16 @@ PowerDiagram2 build_sphere_diagram(const Points3& y, const VectorXd& w, double o
   pts.emplace_back(WPoint3(K::Point_3(0, 0, 0), origin_weight), n);
   Rt3 rt;
   rt.insert(pts.begin(), pts.end());
+  Index visible = 0;
   for (auto v = rt.finite_vertices_begin(); v != rt.finite_vertices_end(); ++v)
-    if (v->info() < n) d.hidden[v->info()] = 0;
+    if (v->info() < n) {
+      d.hidden[v->info()] = 0;
+      ++visible;
+    }
+  if (stop_if_hidden && visible < n) {
+    d.seconds = seconds_since(t0);
+    return d;
+  }
   std::vector<std::pair<Index, Index>> edges;
   edges.reserve(16 * n);
   for (auto e = rt.finite_edges_begin(); e != rt.finite_edges_end(); ++e) {
@@ -480,7 +491,7 @@ SphericalPowerCells spherical_cells(const SphericalDomain& domain, const Points3
   // power distance exceeds every target's on S² (|x − y|² ≤ 4), so the loop ends.
   for (int attempt = 0;; ++attempt) {
   const double W0 = wmax - 1 + kOriginMargin - attempt;
-  R.diagram = build_sphere_diagram(y, w, W0);
+  R.diagram = build_sphere_diagram(y, w, W0, stop_if_hidden && attempt == 0);
   R.diagram_seconds += R.diagram.seconds;
   if (stop_if_hidden && attempt == 0) {
     const Index hidden = R.diagram.num_hidden();

@@ -267,6 +267,37 @@ TEST(SemiDiscreteOt, ContrastThousandInTheDisk) {
   const auto R = solve_semi_discrete_ot(dom, y, nu, o);
   expect_converged(dom, y, R, 1e-9);
   EXPECT_EQ(R.start, "voronoi");
+  // The same problem with every Newton system by AMG-preconditioned CG (what Automatic takes
+  // from 20 000 targets): the same fixed point, no fine-level factorization.
+  o.linear_solver = OtLinearSolver::Multigrid;
+  const auto M = solve_semi_discrete_ot(dom, y, nu, o);
+  expect_converged(dom, y, M, 1e-9);
+  EXPECT_EQ(M.factorizations, 0);
+  EXPECT_GE(M.multigrid_setups, 1);
+  // Weights agree up to the gauge (w_k = 0 for one k in both solves: compare differences).
+  const VectorXd dw = (M.weights - R.weights).array() - (M.weights - R.weights).mean();
+  EXPECT_LT(dw.cwiseAbs().maxCoeff(), 1e-6 * (R.weights.maxCoeff() - R.weights.minCoeff()));
+}
+
+TEST(SemiDiscreteOt, AutomaticLinearSolverTakesMultigridForLargeDiagrams) {
+  // 25 000 targets, non-uniform masses: Automatic builds an AMG hierarchy, factorizes nothing.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> U(-1, 1), U01(0, 1);
+  const int n = 25000;
+  Points2 y(n, 2);
+  VectorXd nu(n);
+  for (int i = 0; i < n;) {
+    const Vector2d p(U(rng), U(rng));
+    if (p.squaredNorm() >= 1) continue;
+    y.row(i) = p.transpose();
+    nu[i] = (1 + 5 * p.squaredNorm()) * (0.5 + U01(rng));
+    ++i;
+  }
+  const auto dom = PlanarDomain::disk();
+  const auto R = solve_semi_discrete_ot(dom, y, nu);
+  expect_converged(dom, y, R, 1e-6);
+  EXPECT_GE(R.multigrid_setups, 1);
+  EXPECT_EQ(R.factorizations, 0);
 }
 
 TEST(SemiDiscreteOt, NearlyCoincidentPairToOneInTenBillion) {

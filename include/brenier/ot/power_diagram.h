@@ -34,8 +34,12 @@ struct PowerDiagram2 {
   /// sites_spatially_sorted: the sites are already in a spatial order (spatial_sort_order):
   /// they are inserted in index order, each from the previous one, without CGAL's own sort
   /// (what a solver building many diagrams of the same sites saves).
+  /// neighbors_only_if_all_visible: when some site is hidden, return with `hidden` filled
+  /// and no neighbour lists (offsets all 0, neighbors empty): what a solver that rejects
+  /// such weights needs, without the cost of extracting the combinatorics.
   static PowerDiagram2 build(const Points2& sites, const VectorXd& weights,
-                             bool sites_spatially_sorted = false);
+                             bool sites_spatially_sorted = false,
+                             bool neighbors_only_if_all_visible = false);
 
   /// The visible site whose cell contains x (smallest power distance), by a greedy walk on
   /// the triangulation from `hint` (any visible site; a hidden or invalid hint is replaced).

@@ -23,8 +23,9 @@ enum class CoincidentTargets {
 
 /// How the Newton systems H δ = ν − μ are solved (see damped_newton in the solvers' notes).
 enum class OtLinearSolver {
-  /// Cholesky for surface diagrams (planar, spherical) and for volumetric ones of fewer than
-  /// 8 000 sites; multigrid for larger volumetric ones, whose Cholesky factor fills in.
+  /// Cholesky for surface diagrams (planar, spherical) of fewer than 20 000 sites and for
+  /// volumetric ones of fewer than 8 000 sites; multigrid for larger ones (the Cholesky
+  /// factor fills in: n log n in the plane, n^(4/3) in space).
   Automatic,
   /// CHOLMOD factorization of a Newton matrix; later systems by conjugate gradients
   /// preconditioned with it, refactorized when that converges slowly.
@@ -126,9 +127,9 @@ struct SemiDiscreteOtResult {
 /// gauge pinned by adding H_kk to one diagonal entry (δ_k = 0 exactly since Σ(ν − μ) = 0),
 /// CHOLMOD through SpdSolver for the first system, later ones by conjugate gradients
 /// preconditioned with the last factorization (refactorized when that converges slowly),
-/// or with options.linear_solver = Multigrid every system by CG preconditioned with an AMG
-/// hierarchy (rebuilt when that converges slowly); the step τ is halved until every cell has
-/// mass ≥ ε₀ = ½ min(min ν, min μ(W(w⁰))) and ‖μ − ν‖₂ ≤ (1 − τ/2)‖μ_k − ν‖₂. Internally the targets are
+/// or (options.linear_solver = Multigrid, and Automatic from 20 000 targets) every system by
+/// CG preconditioned with an AMG hierarchy (rebuilt when that converges slowly); the step τ
+/// is halved until every cell has mass ≥ ε₀ = ½ min(min ν, min μ(W(w⁰))) and ‖μ − ν‖₂ ≤ (1 − τ/2)‖μ_k − ν‖₂. Internally the targets are
 /// renumbered along a Hilbert curve (memory locality; the diagrams are built without a new
 /// spatial sort) and the weights carried in compensated form (weights_low); results come
 /// back in input order.
