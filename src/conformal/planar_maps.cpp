@@ -41,16 +41,24 @@ constexpr double kEarDepth = 5e-5;
 /// What refine_harmonic solves with: the input's cotan Laplacian, its interior/boundary
 /// blocks and the interior block factored. It depends on the input alone, so it is built
 /// beside the flow (a parallel task).
+/// For the disk's boundary slide it also holds Y = L_II⁻¹ L_IB (then every harmonic extension
+/// is the product −Y z_B, no solve) and the Schur complement S = L_BB − L_IBᵀ Y, both of the
+/// input alone: built in the same task, off the flow's path.
 struct HarmonicSystem {
   SparseMatrix L, LIB;
   std::vector<int> index, bindex;  ///< interior / boundary numbering of the vertices (−1: other)
   int n = 0, m = 0;
   ParallelLdlt solver;
   bool ok = false;  ///< factored (and n > 0)
+  Eigen::MatrixXd Y, S;  ///< n×m and m×m (boundary numbering bindex); empty unless have_schur
+  bool have_schur = false;
 };
 
+/// Boundary slide (refine_harmonic): one loop of at most this many vertices (S is dense).
+constexpr int kMaxSlideVertices = 2000;
+
 HarmonicSystem harmonic_system(const SurfaceMesh& mesh, const std::vector<char>& used,
-                               const std::vector<char>& boundary) {
+                               const std::vector<char>& boundary, bool schur) {
   HarmonicSystem h;
   const int nv = mesh.num_vertices();
   h.L = cotan_laplacian(mesh.V, mesh.F);
@@ -76,6 +84,18 @@ HarmonicSystem harmonic_system(const SurfaceMesh& mesh, const std::vector<char>&
   A.setFromTriplets(trip.begin(), trip.end());
   h.LIB.setFromTriplets(tripB.begin(), tripB.end());
   h.ok = static_cast<bool>(h.solver.factorize(A));
+  if (h.ok && schur && h.m <= kMaxSlideVertices) {
+    if (h.solver.solve(Eigen::MatrixXd(h.LIB), h.Y)) {
+      h.S = -(h.LIB.transpose() * h.Y);
+      for (int k = 0; k < h.L.outerSize(); ++k)
+        for (SparseMatrix::InnerIterator it(h.L, k); it; ++it)
+          if (h.bindex[it.row()] >= 0 && h.bindex[it.col()] >= 0)
+            h.S(h.bindex[it.row()], h.bindex[it.col()]) += it.value();
+      h.have_schur = true;
+    } else {
+      h.Y.resize(0, 0);
+    }
+  }
   return h;
 }
 
@@ -84,7 +104,6 @@ void refine_harmonic(const SurfaceMesh& mesh, const HarmonicSystem& hs, const Me
                      ConformalResult& res) {
   if (!hs.ok) return;
   const int nv = mesh.num_vertices();
-  const SparseMatrix& L = hs.L;
   const SparseMatrix& LIB = hs.LIB;
   const std::vector<int>& index = hs.index;
   const std::vector<int>& bindex = hs.bindex;
@@ -92,8 +111,13 @@ void refine_harmonic(const SurfaceMesh& mesh, const HarmonicSystem& hs, const Me
   const ParallelLdlt& solver = hs.solver;
   // harmonic interior for boundary positions zb (m×2)
   auto harmonic = [&](const Eigen::MatrixXd& zb, std::vector<Complex>& out) {
-    Eigen::MatrixXd rhs = -(LIB * zb), x;
-    if (!solver.solve(rhs, x)) return false;
+    Eigen::MatrixXd x;
+    if (hs.have_schur) {
+      x = -(hs.Y * zb);
+    } else {
+      const Eigen::MatrixXd rhs = -(LIB * zb);
+      if (!solver.solve(rhs, x)) return false;
+    }
     out = z;
     for (int v = 0; v < nv; ++v) {
       if (index[v] >= 0) out[v] = Complex(x(index[v], 0), x(index[v], 1));
@@ -142,16 +166,11 @@ void refine_harmonic(const SurfaceMesh& mesh, const HarmonicSystem& hs, const Me
     }
   }
 
-  if (loops.size() == 1 && m <= 2000) {
+  if (loops.size() == 1 && hs.have_schur) {
     // Schur complement S = L_BB − L_BI L_II⁻¹ L_IB in loop order.
     const std::vector<int>& loop = loops[0];
-    Eigen::MatrixXd LIBd = Eigen::MatrixXd(LIB), Y;
-    if (solver.solve(LIBd, Y)) {
-      Eigen::MatrixXd S = -Eigen::MatrixXd(LIB.transpose()) * Y;
-      for (int k = 0; k < L.outerSize(); ++k)
-        for (SparseMatrix::InnerIterator it(L, k); it; ++it)
-          if (bindex[it.row()] >= 0 && bindex[it.col()] >= 0)
-            S(bindex[it.row()], bindex[it.col()]) += it.value();
+    {
+      const Eigen::MatrixXd& S = hs.S;
       // reorder to loop order
       Eigen::MatrixXd Sl(m, m);
       for (int a2 = 0; a2 < m; ++a2)
@@ -194,13 +213,21 @@ void refine_harmonic(const SurfaceMesh& mesh, const HarmonicSystem& hs, const Me
         Q.col(2) = -c;
         Eigen::HouseholderQR<Eigen::MatrixXd> qr(Q);
         const Eigen::MatrixXd Qo = qr.householderQ() * Eigen::MatrixXd::Identity(m, 3);
-        const Eigen::MatrixXd P = Eigen::MatrixXd::Identity(m, m) - Qo * Qo.transpose();
-        const Eigen::MatrixXd Hp = P * H * P + Qo * Qo.transpose() * H.diagonal().cwiseAbs().mean();
-        const VectorXd gp = P * g;
+        // P = I − Qo Qoᵀ through Qo (m×3), O(m²):
+        // P H P + μ Qo Qoᵀ = H − Qo (Qoᵀ H) − (H Qo) Qoᵀ + Qo (Qoᵀ H Qo + μ I) Qoᵀ
+        auto project = [&Qo](const VectorXd& v) { return VectorXd(v - Qo * (Qo.transpose() * v)); };
+        const Eigen::MatrixXd QtH = Qo.transpose() * H, HQ = H * Qo;
+        Eigen::Matrix3d C = QtH * Qo;
+        C += Eigen::Matrix3d::Identity() * H.diagonal().cwiseAbs().mean();
+        Eigen::MatrixXd Hp = H;
+        Hp.noalias() -= Qo * QtH;
+        Hp.noalias() -= HQ * Qo.transpose();
+        Hp.noalias() += (Qo * C) * Qo.transpose();
+        const VectorXd gp = project(g);
         if (gp.norm() < 1e-12 * std::max(1.0, std::abs(e))) break;
         VectorXd step = -Hp.ldlt().solve(gp);
         if (!step.allFinite() || step.dot(gp) >= 0) step = -gp;
-        step = P * step;
+        step = project(step);
         double t = 1;
         const double mx = step.cwiseAbs().maxCoeff();
         if (mx * t > 0.2) t = 0.2 / mx;
@@ -298,8 +325,10 @@ ConformalResult planar_circle_map(const SurfaceMesh& mesh, const ConformalOption
       used[v] = T.is_used_vertex(v) ? 1 : 0;
       boundary[v] = T.is_boundary_vertex(v) ? 1 : 0;
     }
-    harmonic_task.run([&harmonic, &mesh, used = std::move(used), boundary = std::move(boundary)] {
-      harmonic = harmonic_system(mesh, used, boundary);
+    const bool slide = nloops == 1;  // the disk's boundary slide needs the Schur complement
+    harmonic_task.run([&harmonic, &mesh, slide, used = std::move(used),
+                       boundary = std::move(boundary)] {
+      harmonic = harmonic_system(mesh, used, boundary, slide);
     });
   }
   // Ears of inner loops: vertex b whose face (a, b, c) has both edges a→b, b→c on the loop.
