@@ -945,17 +945,22 @@ long tutte_patch_repair(Work& w, const Points3& V, int max_rings) {
   return moved;
 }
 
+/// How barrier_patch treats the region's vertices on a circle of the domain: fixed where they
+/// are; first spread along their arc between fixed loop vertices (by input length), then
+/// fixed; or sliding along their circle as unknowns of the untangling.
+enum class LoopMode { Fixed, Spread, Slide };
+
 /// Untangles the faces around `region` (its vertices free, every other vertex fixed) with the
 /// foldover-free barrier of untangle_triangles (Garanzha et al. 2021): planar images directly,
 /// sphere images in the gnomonic chart centred on the patch (great-circle triangles are
 /// straight there and keep their orientation; the patch must lie well inside the hemisphere).
 /// Reference triangles: the input triangles, scaled to their wanted share q_f of the patch's
-/// area (in the chart: divided by the gnomonic area factor cos³ at the face). Vertices on a
-/// circle of the domain stay fixed; with `spread_loops`, those of the region are first spread
-/// along their arc between fixed loop vertices (by input edge length). The patch is kept only when every face it touches is positive in the
+/// area (in the chart: divided by the gnomonic area factor cos³ at the face). The region's
+/// vertices on a circle of the domain are treated as `mode` says (LoopMode). The patch is
+/// kept only when every face it touches is positive in the
 /// image's own orientation test; otherwise the positions are restored. Returns whether kept.
 bool barrier_patch(Work& w, const Points3& V, const VectorXd& q, const std::vector<Index>& region,
-                   const UntangleOptions& options, bool spread_loops, std::vector<Index>& local) {
+                   const UntangleOptions& options, LoopMode mode, std::vector<Index>& local) {
   const Triangles& F = *w.F;
   std::vector<Index> faces;
   for (Index v : region)
@@ -983,15 +988,28 @@ bool barrier_patch(Work& w, const Points3& V, const VectorXd& q, const std::vect
 
   // circle vertices of the region: spread along their arcs, then fixed
   std::vector<char> fixed(verts.size(), 1);
-  if (!w.sphere && spread_loops) {
+  if (!w.sphere && mode == LoopMode::Spread) {
     std::vector<char> on_loop(w.X.rows(), 0);
     bool any = false;
     for (std::size_t i = 0; i < verts.size(); ++i)
       if (is_region[i] && w.loop[verts[i]] >= 0) on_loop[verts[i]] = 1, any = true;
     if (any) harmonic_fill(w, V, on_loop);
   }
-  for (std::size_t i = 0; i < verts.size(); ++i)
-    fixed[i] = !is_region[i] || (!w.sphere && w.loop[verts[i]] >= 0);
+  SlidingConstraints sliding;
+  for (std::size_t i = 0; i < verts.size(); ++i) {
+    const bool on_loop = !w.sphere && w.loop[verts[i]] >= 0;
+    fixed[i] = !is_region[i] || (on_loop && mode != LoopMode::Slide);
+    if (mode == LoopMode::Slide && on_loop && is_region[i]) {
+      if (sliding.on.empty()) {
+        sliding.on.assign(verts.size(), -1);
+        for (std::size_t l = 0; l < w.center.size(); ++l) {
+          sliding.center.emplace_back(w.center[l].x(), w.center[l].y(), 0.0);
+          sliding.radius.push_back(w.radius[l]);
+        }
+      }
+      sliding.on[i] = w.loop[verts[i]];
+    }
+  }
 
   // chart
   Vector3d c = Vector3d::Zero(), e1(1, 0, 0), e2(0, 1, 0);
@@ -1047,12 +1065,13 @@ bool barrier_patch(Work& w, const Points3& V, const VectorXd& q, const std::vect
     Fs.row(t) << 3 * t, 3 * t + 1, 3 * t + 2;
   }
   const std::vector<Eigen::Matrix2d> ref = scaled_reference_triangles(soup, Fs, target);
-  untangle_triangles(P, Fl, ref, fixed, {}, options);
+  untangle_triangles(P, Fl, ref, fixed, {}, options, sliding);
   if (!P.allFinite()) return restore(), false;
   for (Index i = 0; i < nl; ++i) {
     if (fixed[i]) continue;
     if (w.sphere) w.X.row(verts[i]) = (c + P(i, 0) * e1 + P(i, 1) * e2).normalized().transpose();
     else w.X.row(verts[i]) << P(i, 0), P(i, 1), 0;
+    w.project(verts[i]);  // a sliding vertex back onto its circle (exactly)
   }
   if (folded_among(w, faces) > 0) return restore(), false;
   return true;
@@ -1111,8 +1130,9 @@ long barrier_repair(Work& w, const Points3& V, const VectorXd& q, int max_rings,
         if (region.size() * 2 > static_cast<std::size_t>(n)) break;
         const bool on_circle = std::any_of(region.begin(), region.end(),
                                            [&](Index v) { return w.loop[v] >= 0; });
-        if (barrier_patch(w, V, q, region, uo, false, local) ||
-            (on_circle && barrier_patch(w, V, q, region, uo, true, local))) {
+        if (barrier_patch(w, V, q, region, uo, LoopMode::Fixed, local) ||
+            (on_circle && (barrier_patch(w, V, q, region, uo, LoopMode::Spread, local) ||
+                           barrier_patch(w, V, q, region, uo, LoopMode::Slide, local)))) {
           moved += static_cast<long>(region.size());
           progress = true;
           break;
@@ -1123,13 +1143,78 @@ long barrier_repair(Work& w, const Points3& V, const VectorXd& q, int max_rings,
   }
   std::vector<char> seed;
   if (!w.sphere && mark_folded_vertices(w, seed)) {
-    // the whole image, the circles fixed
-    std::vector<Index> region;
+    // the whole image, the circles fixed; failing that, every vertex with the circle
+    // vertices sliding along their circles
+    std::vector<Index> region, all;
     for (Index v = 0; v < n; ++v)
-      if (w.loop[v] < 0 && !w.vfaces[v].empty()) region.push_back(v);
-    if (barrier_patch(w, V, q, region, uo, false, local)) moved += static_cast<long>(region.size());
+      if (!w.vfaces[v].empty()) {
+        all.push_back(v);
+        if (w.loop[v] < 0) region.push_back(v);
+      }
+    if (barrier_patch(w, V, q, region, uo, LoopMode::Fixed, local) ||
+        barrier_patch(w, V, q, all, uo, LoopMode::Slide, local))
+      moved += static_cast<long>(region.size());
   }
   return moved;
+}
+
+/// Circle domain: the ear vertex of each face with all three corners on one inner circle (the
+/// vertex whose two loop neighbours are its face's other corners) is moved radially 5e-5 ×
+/// the radius off its circle to the other side of the chord (the deviation the conformal map
+/// keeps too; the circle condition allows 1e-4), kept only when that orients every face of
+/// the vertex positively. Returns the faces so repaired.
+Index lift_ear_faces(Work& w) {
+  if (w.sphere) return 0;
+  const Triangles& F = *w.F;
+  Index fixed = 0;
+  for (Index f = 0; f < F.rows(); ++f) {
+    if (!w.forced[f] || w.face_area(f) > 0) continue;
+    for (int k = 0; k < 3; ++k) {
+      const Index b = F(f, k), a = F(f, (k + 2) % 3), c = F(f, (k + 1) % 3);
+      const auto& nb = w.loop_nbrs[b];
+      if (!((nb[0] == a && nb[1] == c) || (nb[0] == c && nb[1] == a))) continue;
+      const int l = w.loop[b];
+      const Vector2d ctr = w.center[l];
+      const Vector3d keep = w.X.row(b).transpose();
+      const Vector2d d = Vector2d(keep.x(), keep.y()) - ctr;
+      if (!(d.norm() > 0)) break;
+      const Vector2d p = ctr + d / d.norm() * (w.radius[l] * (1 - 5e-5));
+      w.X(b, 0) = p.x(), w.X(b, 1) = p.y();
+      bool ok = true;
+      for (Index g : w.vfaces[b]) ok = ok && w.face_area(g) > 0;
+      if (ok) ++fixed;
+      else w.X.row(b) = keep.transpose();
+      break;
+    }
+  }
+  return fixed;
+}
+
+/// Circle domain: the inner circles `holes` moved (towards the outer circle's centre, then
+/// apart) until each keeps a gap of 2 % of its radius to the outer circle and the others.
+void keep_holes_apart(Work& w, const std::vector<std::size_t>& holes, std::size_t outer) {
+  const Vector2d o = w.center[outer];
+  const double R = w.radius[outer];
+  for (int it = 0; it < 50; ++it) {
+    bool moved = false;
+    for (std::size_t a : holes) {
+      const double ra = 1.02 * w.radius[a];
+      Vector2d d = w.center[a] - o;
+      if (d.norm() + ra > R) {
+        w.center[a] = o + d * ((R - ra) / std::max(d.norm(), 1e-300)), moved = true;
+      }
+      for (std::size_t b : holes) {
+        if (b <= a) continue;
+        const Vector2d e = w.center[b] - w.center[a];
+        const double need = ra + 1.02 * w.radius[b], len = e.norm();
+        if (len >= need) continue;
+        const Vector2d u = len > 0 ? Vector2d(e / len) : Vector2d(1, 0);
+        const double push = 0.5 * (need - len);
+        w.center[a] -= push * u, w.center[b] += push * u, moved = true;
+      }
+    }
+    if (!moved) break;
+  }
 }
 
 /// Circle domain: image vertices off the circles that lie inside an inner circle (where the
@@ -1160,6 +1245,7 @@ void reflect_out_of_holes(Work& w) {
   }
 }
 
+
 /// Flip guard: kernel moves (untangle), then barrier patches for what they leave, Tutte patch
 /// re-embeddings for what those leave (heavily tangled images), and the barrier again.
 long repair_folds(Work& w, const Points3& V, const VectorXd& q, const AreaPreservingOptions& options) {
@@ -1176,31 +1262,156 @@ long repair_folds(Work& w, const Points3& V, const VectorXd& q, const AreaPreser
   return moves;
 }
 
-/// Circle domain: inner circles far smaller than their natural radius (circumference = the
-/// loop's input length scaled by √(|Ω| / input area)) are enlarged to it, keeping their
-/// centre, as far as the outer circle and the other holes leave room (90 % of the gap).
-void enlarge_crowded_holes(const SurfaceMesh& mesh, AreaPreservingResult& R,
-                           const AreaPreservingOptions& options) {
-  if (!(options.hole_enlargement_threshold > 0)) return;
+/// Circle domain: the natural radius of each inner circle (circumference = the loop's input
+/// length scaled by √(|Ω| / input area)), |Ω| the unit disk minus the inner disks, those below
+/// `threshold` × their natural radius counted at the natural radius (fixed point); 0 for the
+/// outer circle and when the input has no area.
+std::vector<double> natural_radii(const SurfaceMesh& mesh, const std::vector<ImageCircle>& loops,
+                                  double threshold) {
+  std::vector<double> natural(loops.size(), 0);
   const double area = face_areas(mesh.V, mesh.F).sum();
-  if (!(area > 0)) return;
-  auto& loops = R.loops;
+  if (!(area > 0)) return natural;
   double domain = std::numbers::pi;
   for (const auto& c : loops)
     if (!c.outer) domain -= std::numbers::pi * c.radius * c.radius;
-  std::vector<double> natural(loops.size(), 0);
   for (int it = 0; it < 20; ++it) {
     const double scale = std::sqrt(std::max(domain, 1e-3) / area);
     double d = std::numbers::pi;
     for (std::size_t l = 0; l < loops.size(); ++l) {
       if (loops[l].outer) continue;
       natural[l] = loops[l].input_length * scale / (2 * std::numbers::pi);
-      const double r = loops[l].radius < options.hole_enlargement_threshold * natural[l]
-                           ? natural[l] : loops[l].radius;
+      const double r = loops[l].radius < threshold * natural[l] ? natural[l] : loops[l].radius;
       d -= std::numbers::pi * r * r;
     }
     domain = d;
   }
+  return natural;
+}
+
+/// Circle domain: groups of crowded inner circles (radius below hole_enlargement_threshold ×
+/// natural; circles whose gap is below the natural radius of a crowded one form a group) are
+/// magnified with the conformal image around them by a radial map about the group's centre c,
+/// z ↦ c + (z − c)·h(ρ)/ρ, ρ = |z − c|, which keeps every direction from c and the order of
+/// radii (a homeomorphism):
+///   ρ ≤ ρ0 (the group's extent): h = s·ρ, a similarity, so the group's circles stay circles,
+///     s× larger (s = min over its crowded circles of natural / conformal radius, capped so
+///     that s·ρ0 ≤ ρ1 / 2);
+///   ρ0 < ρ < ρ1 (ρ1: the nearest circle outside the group): radial equalization of the wanted
+///     measure, π(h² − (sρ0)²) / π(ρ1² − (sρ0)²) = the wanted-mass fraction of the image
+///     points of that annulus inside radius ρ (vertex masses, midpoint rule): a 1-D transport
+///     along the radius that removes the radial crowding of the conformal image around a tiny
+///     hole (a tube of the input, ChineseDragon's punctures, head's eyes);
+///   ρ ≥ ρ1: the identity.
+/// The OT then starts from an image whose crowded holes have room for their boundary faces
+/// and whose areas are right along the radius. Updates R.loops and the image X (n×3, z = 0);
+/// the magnified circles are counted in R.enlarged_holes.
+void magnify_crowded_holes(const SurfaceMesh& mesh, const VectorXd& q, AreaPreservingResult& R,
+                           Points3& X, const AreaPreservingOptions& options) {
+  const double threshold = options.hole_enlargement_threshold;
+  if (!(threshold > 0)) return;
+  auto& loops = R.loops;
+  const std::size_t nl = loops.size();
+  const std::vector<double> natural = natural_radii(mesh, loops, threshold);
+  std::vector<char> crowded(nl, 0);
+  bool any = false;
+  for (std::size_t l = 0; l < nl; ++l)
+    if (!loops[l].outer && loops[l].radius > 0 && loops[l].radius < threshold * natural[l])
+      crowded[l] = 1, any = true;
+  if (!any) return;
+  const Index n = X.rows();
+  VectorXd mass = VectorXd::Zero(n);
+  for (Index f = 0; f < mesh.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) mass[mesh.F(f, k)] += q[f] / 3;
+  std::vector<char> on_loop(n, 0);
+  for (const ImageCircle& c : loops)
+    for (Index v : c.vertices) on_loop[v] = 1;
+  // groups: union of inner circles closer than the natural radius of a crowded one
+  std::vector<std::size_t> group(nl);
+  for (std::size_t l = 0; l < nl; ++l) group[l] = l;
+  const auto find = [&](std::size_t l) {
+    while (group[l] != l) l = group[l] = group[group[l]];
+    return l;
+  };
+  for (std::size_t a = 0; a < nl; ++a)
+    for (std::size_t b = a + 1; b < nl; ++b) {
+      if (loops[a].outer || loops[b].outer || !(crowded[a] || crowded[b])) continue;
+      const double gap =
+          (loops[a].center - loops[b].center).norm() - loops[a].radius - loops[b].radius;
+      const double reach = std::max(crowded[a] ? natural[a] : 0.0, crowded[b] ? natural[b] : 0.0);
+      if (gap < reach) group[find(a)] = find(b);
+    }
+  for (std::size_t g = 0; g < nl; ++g) {
+    if (loops[g].outer || find(g) != g) continue;
+    std::vector<std::size_t> members;
+    bool has_crowded = false;
+    for (std::size_t l = 0; l < nl; ++l)
+      if (!loops[l].outer && find(l) == g) members.push_back(l), has_crowded |= crowded[l] != 0;
+    if (!has_crowded) continue;
+    Vector2d c = Vector2d::Zero();
+    for (std::size_t l : members) c += loops[l].center;
+    c /= static_cast<double>(members.size());
+    double rho0 = 0, rho1 = kInf, s = kInf;
+    for (std::size_t l : members) {
+      rho0 = std::max(rho0, (loops[l].center - c).norm() + loops[l].radius);
+      if (crowded[l]) s = std::min(s, natural[l] / loops[l].radius);
+    }
+    for (std::size_t l = 0; l < nl; ++l) {
+      if (!loops[l].outer && find(l) == g) continue;
+      const double d = (loops[l].center - c).norm();
+      rho1 = std::min(rho1, loops[l].outer ? loops[l].radius - d : d - loops[l].radius);
+    }
+    if (!(rho0 > 0) || !(rho1 > 2 * rho0)) continue;
+    s = std::min(s, 0.5 * rho1 / rho0);
+    if (!(s > 1.01)) continue;
+    // the annulus ρ0 < ρ < ρ1: vertices by radius, their wanted-mass fractions
+    std::vector<std::pair<double, Index>> zone;
+    for (Index v = 0; v < n; ++v) {
+      const double rho = (Vector2d(X(v, 0), X(v, 1)) - c).norm();
+      if (rho > rho0 && rho < rho1 && !(on_loop[v] && rho < rho0 * (1 + 1e-9)))
+        zone.emplace_back(rho, v);
+    }
+    std::sort(zone.begin(), zone.end());
+    double total = 0;
+    for (const auto& [rho, v] : zone) total += mass[v];
+    const double a0 = s * rho0;
+    double acc = 0;
+    Points3 Y = X;
+    for (const auto& [rho, v] : zone) {
+      const double frac = total > 0 ? (acc + 0.5 * mass[v]) / total : 0.5;
+      acc += mass[v];
+      const double h = std::sqrt(a0 * a0 + (rho1 * rho1 - a0 * a0) * frac);
+      const Vector2d d = Vector2d(X(v, 0), X(v, 1)) - c;
+      Y(v, 0) = c.x() + d.x() * h / rho, Y(v, 1) = c.y() + d.y() * h / rho;
+    }
+    for (Index v = 0; v < n; ++v) {
+      const Vector2d d = Vector2d(X(v, 0), X(v, 1)) - c;
+      if (!(d.norm() <= rho0 * (1 + 1e-9))) continue;
+      Y(v, 0) = c.x() + s * d.x(), Y(v, 1) = c.y() + s * d.y();
+    }
+    X = Y;
+    for (std::size_t l : members) {
+      ImageCircle& ci = loops[l];
+      R.warnings.push_back("inner circle " + std::to_string(l) + " of conformal radius " +
+                           std::to_string(ci.radius) + (crowded[l] ? " (crowded)" : "") +
+                           " magnified by " + std::to_string(s) + " to radius " +
+                           std::to_string(s * ci.radius) +
+                           ", the image around it equalized along the radius");
+      ci.center = c + s * (ci.center - c);
+      ci.radius *= s;
+      ++R.enlarged_holes;
+    }
+  }
+}
+
+/// Circle domain: inner circles still far smaller than their natural radius (after
+/// magnify_crowded_holes) are enlarged to it, keeping their centre, as far as the outer
+/// circle and the other holes leave room (90 % of the gap).
+void enlarge_crowded_holes(const SurfaceMesh& mesh, AreaPreservingResult& R,
+                           const AreaPreservingOptions& options) {
+  if (!(options.hole_enlargement_threshold > 0)) return;
+  auto& loops = R.loops;
+  const std::vector<double> natural =
+      natural_radii(mesh, loops, options.hole_enlargement_threshold);
   for (std::size_t l = 0; l < loops.size(); ++l) {
     ImageCircle& c = loops[l];
     if (c.outer || !(c.radius < options.hole_enlargement_threshold * natural[l])) continue;
@@ -1296,9 +1507,19 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
   w.loop.assign(n, -1);
   w.loop_nbrs.assign(n, {-1, -1});
   w.forced.assign(m, false);
+  std::vector<double> magnified_radius;  // circle domain: radii after the magnification
+  double magnified_stage_seconds = -1;
+  Points3 X_magnified;
   if (!sphere) {
     R.loops = C.loops;
-    if (target == ConformalTarget::CircleDomain) enlarge_crowded_holes(mesh, R, options);
+    if (target == ConformalTarget::CircleDomain) {
+      const auto tm = Clock::now();
+      X_magnified = w.X;
+      magnify_crowded_holes(mesh, q, R, X_magnified, options);
+      if (R.enlarged_holes > 0) magnified_stage_seconds = elapsed_seconds(tm);
+      for (const ImageCircle& c : R.loops) magnified_radius.push_back(c.radius);
+      enlarge_crowded_holes(mesh, R, options);
+    }
     for (std::size_t l = 0; l < R.loops.size(); ++l) {
       const ImageCircle& c = R.loops[l];
       w.center.push_back(c.center);
@@ -1319,13 +1540,21 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
   }
   R.forced_inversions = static_cast<Index>(std::count(w.forced.begin(), w.forced.end(), true));
   R.stages.push_back({"conformal", log_area_mean(w, q), w.folded(), 0, 0, elapsed_seconds(tc)});
-  if (R.enlarged_holes > 0) {
+  if (magnified_stage_seconds >= 0) {
+    w.X = X_magnified;
+    R.stages.push_back({"hole magnification", log_area_mean(w, q), w.folded(), 0, 0,
+                        magnified_stage_seconds});
+  }
+  bool enlarged_in_place = false;
+  for (std::size_t l = 0; l < magnified_radius.size(); ++l)
+    enlarged_in_place |= R.loops[l].radius > magnified_radius[l];
+  if (enlarged_in_place) {
     // An enlarged circle covers part of the conformal image: its loop is spread along the
     // new circle and the vertices it covers are placed by the harmonic extension, so that
     // the image (the OT domain of the circle domain) leaves the enlarged hole empty.
     std::vector<char> free(n, 0);
     for (std::size_t l = 0; l < R.loops.size(); ++l) {
-      if (R.loops[l].outer || !(R.loops[l].radius > C.loops[l].radius)) continue;
+      if (R.loops[l].outer || !(R.loops[l].radius > magnified_radius[l])) continue;
       for (Index v : R.loops[l].vertices) free[v] = 1;
       for (Index v = 0; v < n; ++v)
         if (w.loop[v] < 0 && (Vector2d(w.X(v, 0), w.X(v, 1)) - R.loops[l].center).norm() <
@@ -1356,7 +1585,7 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
       UntangleOptions uo;
       uo.theta = options.untangle_theta;
       std::vector<Index> local(n, -1);
-      if (!region.empty()) barrier_patch(w, mesh.V, q, region, uo, false, local);
+      if (!region.empty()) barrier_patch(w, mesh.V, q, region, uo, LoopMode::Fixed, local);
     }
     if (w.folded() > folded_before) {
       // kept only when it folds nothing (the covered vertices then follow the OT instead)
@@ -1587,8 +1816,24 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
                            " crowding rounds (cluster OT + harmonic fill) spread them");
   }
 
-  const PlanarDomain domain = make_domain();
+  // Circle domain with hole targets: the OT source is the outer disk, each inner circle's
+  // disk one more target of mass π r² at its centre (see AreaPreservingOptions::hole_targets).
+  std::vector<std::size_t> hole_loops;
+  std::size_t outer_loop = 0;
+  if (target == ConformalTarget::CircleDomain && options.hole_targets)
+    for (std::size_t l = 0; l < w.center.size(); ++l) {
+      if (w.outer[l]) outer_loop = l;
+      else hole_loops.push_back(l);
+    }
+  const Index nh = static_cast<Index>(hole_loops.size());
+  const PlanarDomain domain = nh > 0 ? PlanarDomain::disk(w.center[outer_loop], w.radius[outer_loop])
+                                     : make_domain();
   R.domain_measure = sphere ? 4 * std::numbers::pi : domain.measure();
+  std::vector<Vector2d> hole_start;  // the hole targets (fixed over the solves)
+  for (std::size_t l : hole_loops) {
+    R.domain_measure -= std::numbers::pi * w.radius[l] * w.radius[l];
+    hole_start.push_back(w.center[l]);
+  }
 
   VectorXd nu0 = VectorXd::Zero(n);
   for (Index f = 0; f < m; ++f)
@@ -1645,6 +1890,7 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
   VectorXd weights;  // warm start across solves
   VectorXd nu_k = nu0;
   Points3 best_X;
+  std::vector<Vector2d> best_centers = w.center;
   double best_log = kInf;
   Index best_folded = std::numeric_limits<Index>::max();
   if (spread_ok) {
@@ -1658,10 +1904,10 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
   int relax_attempts = 0;
   for (int s = 0; s < solves; ++s) {
     const auto ts = Clock::now();
-    VectorXd mu = VectorXd::Zero(nu);
+    VectorXd mu = VectorXd::Zero(nu + nh);
     for (Index i = 0; i < n; ++i) mu[rep[i]] += nu_k[i];
     oto.initial_weights = weights;
-    Points3 cent(nu, 3);
+    Points3 cent(nu + nh, 3);
     double err = 0, rms = 0;
     int iters = 0;
     std::string start;
@@ -1677,11 +1923,24 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
       start = ot.start;
       R.ot_seconds += ot.seconds;
     } else {
-      const SemiDiscreteOtResult ot = solve_semi_discrete_ot(domain, Y2, mu, oto);
+      Points2 Y = Y2;
+      if (nh > 0) {
+        Y.conservativeResize(nu + nh, 2);
+        for (Index k = 0; k < nh; ++k) {
+          Y.row(nu + k) = hole_start[k].transpose();
+          const double r = w.radius[hole_loops[k]];
+          mu[nu + k] = std::numbers::pi * r * r;
+        }
+      }
+      const SemiDiscreteOtResult ot = solve_semi_discrete_ot(domain, Y, mu, oto);
       ok = ot.status.ok;
       why = ot.status.message;
-      cent.leftCols<2>() = ot.centroid;
-      cent.col(2).setZero();
+      if (ot.centroid.rows() == nu + nh) {
+        cent.leftCols<2>() = ot.centroid;
+        cent.col(2).setZero();
+      } else {
+        cent.resize(0, 3);
+      }
       err = ot.max_relative_error, rms = ot.rms_relative_error, iters = ot.iterations;
       weights = ot.weights;
       start = ot.start;
@@ -1689,12 +1948,12 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
     }
     ++R.ot_solves;
     R.ot_iterations += iters;
-    if (!ok && s == 0 && cent.rows() == nu && cent.allFinite() && err < 1e-2 && err > 0) {
+    if (!ok && s == 0 && cent.rows() == nu + nh && cent.allFinite() && err < 1e-2 && err > 0) {
       // keep the best iterate, say so
       R.warnings.push_back("OT stopped at max relative mass error " + std::to_string(err) + ": " + why);
       ok = true;
     }
-    if ((!ok || cent.rows() != nu || !cent.allFinite()) && s == 0 && relax_attempts < 3 &&
+    if ((!ok || cent.rows() != nu + nh || !cent.allFinite()) && s == 0 && relax_attempts < 3 &&
         !spread_ok) {
       const int sweeps = 20 << (2 * relax_attempts);
       ++relax_attempts;
@@ -1708,18 +1967,21 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
       s = -1;
       continue;
     }
-    if ((!ok || cent.rows() != nu || !cent.allFinite()) && spread_ok) {
+    if ((!ok || cent.rows() != nu + nh || !cent.allFinite()) && spread_ok) {
       R.warnings.push_back("classic OT step from the spread image failed (" + why +
                            "); the spread map is kept");
       break;
     }
-    if (!ok || cent.rows() != nu || !cent.allFinite()) {
+    if (!ok || cent.rows() != nu + nh || !cent.allFinite()) {
       if (s == 0)
         throw NumericalError("semi-discrete OT to the conformal image failed: " + why +
                              " (max relative mass error " + std::to_string(err) + ")");
       R.warnings.push_back("mass correction " + std::to_string(s) + " stopped: OT failed: " + why);
       break;
     }
+    // each hole to its cell's centroid (kept clear of the outer circle and the other holes)
+    for (Index k = 0; k < nh; ++k) w.center[hole_loops[k]] = cent.row(nu + k).head<2>().transpose();
+    if (nh > 0) keep_holes_apart(w, hole_loops, outer_loop);
     for (Index i = 0; i < n; ++i) {
       w.X.row(i) = cent.row(rep[i]);
       w.project(i);
@@ -1730,7 +1992,7 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
                         elapsed_seconds(ts)});
     // the lowest logA wins (folds are repaired below; their count breaks ties)
     if (la < best_log || (la == best_log && fo < best_folded)) {
-      best_folded = fo, best_log = la, best_X = w.X;
+      best_folded = fo, best_log = la, best_X = w.X, best_centers = w.center;
       R.ot_max_relative_error = err, R.ot_rms_relative_error = rms;
       R.ot_start = start;
     }
@@ -1742,6 +2004,7 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
     }
   }
   w.X = best_X;
+  w.center = best_centers;
   R.folded_before_repair = best_folded;
   if (best_folded > 0) {
     const auto tu = Clock::now();
@@ -1772,12 +2035,18 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
                           log_area_mean(w, q), w.folded(), 0, 0, elapsed_seconds(tl)});
     }
   }
+  if (R.forced_inversions > 0) {
+    lift_ear_faces(w);
+    R.forced_inversions = 0;
+    for (Index f = 0; f < m; ++f) R.forced_inversions += w.forced[f] && !(w.face_area(f) > 0);
+  }
   R.folded_faces = w.folded();
   R.log_area_final = log_area_mean(w, q);
   if (R.folded_faces > 0)
     R.warnings.push_back(std::to_string(R.folded_faces) +
                          " folded faces remain after untangling (signed area <= 0)");
   R.image = w.X;
+  for (std::size_t l = 0; l < R.loops.size() && !sphere; ++l) R.loops[l].center = w.center[l];
   R.uv.resize(n, 2);
   for (Index i = 0; i < n; ++i) {
     if (sphere) {

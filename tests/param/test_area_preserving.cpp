@@ -3,8 +3,10 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 #include <Eigen/Geometry>
 
@@ -242,6 +244,63 @@ TEST(AreaPreserving, CircleDomainOfAWarpedAnnulus) {
     for (Index v : loop.vertices)
       EXPECT_NEAR((Vector2d(r.image(v, 0), r.image(v, 1)) - loop.center).norm(), loop.radius,
                   1e-12 * std::max(1.0, loop.radius));
+}
+
+/// A sphere with three holes, two of them at the tips of long tapered horns (each horn's
+/// hole keeps 60 % of its rim radius): the horn loops are the shorter ones, so they become
+/// the inner circles, and the conformal circle domain crowds them far below their natural
+/// size (radius ~0.01 against ~0.12), as head's eyes are crowded.
+SurfaceMesh horned_sphere(double length) {
+  const HoledSphereOptions o{.holes = 3, .subdivisions = 3};
+  SurfaceMesh m = make_sphere_with_holes(o);
+  const double alpha = sphere_hole_radius(o), reach = 3 * alpha;
+  for (Index i = 0; i < m.num_vertices(); ++i) {
+    Vector3d p = m.V.row(i).transpose();
+    for (Index h = 1; h < 3; ++h) {
+      const Vector3d c = sphere_hole_center(h, 3);
+      const double phi = std::acos(std::clamp(p.normalized().dot(c), -1.0, 1.0));
+      if (!(phi < reach)) continue;
+      const double t = std::min(1.0, (reach - phi) / (reach - alpha));  // 1 on the hole
+      const Vector3d along = p.dot(c) * c, across = p - along;
+      p = along + (1 - 0.4 * t) * across + length * t * t * c;
+    }
+    m.V.row(i) = p.transpose();
+  }
+  return m;
+}
+
+TEST(AreaPreserving, CircleDomainWithCrowdedHolesFromWrittenFile) {
+  const SurfaceMesh mesh = horned_sphere(2.5);
+  AreaPreservingOptions o;
+  o.target = ConformalTarget::CircleDomain;
+  const AreaPreservingResult r = area_preserving_map(mesh, o);
+  ASSERT_EQ(r.loops.size(), 3u);
+  EXPECT_EQ(r.forced_inversions, 0);
+  EXPECT_GE(r.enlarged_holes, 1);  // the crowded circles were given room
+  EXPECT_LE(r.ot_max_relative_error, 1e-6);
+  const SurfaceMesh back = written_image(mesh, r);
+  ASSERT_EQ(back.num_vertices(), mesh.num_vertices());
+  // every face positively oriented and the area error, recomputed from the file
+  const AreaCheck c = check_areas(mesh.V, back.V, mesh.F, false);
+  EXPECT_EQ(c.flips, 0);
+  // (horn faces are long and thin: measured 0.041; the OT step with the inner circles fixed
+  // as holes of its source bunched the horn loops on one arc, 1 fold and logA 0.068)
+  EXPECT_LT(c.log_area_mean, 0.045);
+  // every loop on its circle, its vertices spread around it (not bunched on one arc)
+  for (const ImageCircle& loop : r.loops) {
+    double dev = 0;
+    std::vector<double> angle;
+    for (Index v : loop.vertices) {
+      const Vector2d d = Vector2d(back.V(v, 0), back.V(v, 1)) - loop.center;
+      dev = std::max(dev, std::abs(d.norm() - loop.radius) / loop.radius);
+      angle.push_back(std::atan2(d.y(), d.x()));
+    }
+    EXPECT_LE(dev, 1e-4);  // the circle condition (an ear vertex sits 5e-5 inside)
+    std::sort(angle.begin(), angle.end());
+    double gap = angle.front() + 2 * std::numbers::pi - angle.back();
+    for (std::size_t k = 1; k < angle.size(); ++k) gap = std::max(gap, angle[k] - angle[k - 1]);
+    EXPECT_LT(gap, std::numbers::pi / 2) << "loop of " << loop.vertices.size() << " vertices";
+  }
 }
 
 double region_share(const Points3& P, const Triangles& F, const std::vector<Index>& region) {

@@ -29,10 +29,10 @@
 //     their image instead of φ (`crowding_rounds`, `crowded_vertices`, a warning);
 //  3. classic step: targets Σ νᵢ δ_{xᵢ} at the spread image points xᵢ (without the spread:
 //     the conformal points φ(vᵢ)), νᵢ = Σ_{f ∋ i} q_f / 3 · |Ω|; semi-discrete OT from the
-//     uniform measure on Ω (disk: exact arcs; circle domain: the current image
-//     triangulation, density 1; sphere: spherical Laguerre cells) to those targets; every
-//     vertex moves to the centroid of its cell (boundary vertices then onto their circle,
-//     sphere vertices onto S²);
+//     uniform measure on Ω (disk: exact arcs; circle domain: the outer disk, each inner
+//     disk one more target of mass π r² (`hole_targets`); sphere: spherical Laguerre cells)
+//     to those targets; every vertex moves to the centroid of its cell, each inner circle
+//     to its disk's (boundary vertices then onto their circle, sphere vertices onto S²);
 //  4. mass correction (optional, `mass_corrections`): the OT is solved again from the
 //     previous weights with νᵢ multiplied by (wanted / achieved vertex area of the image),
 //     which removes part of the smoothing bias of the centroid step; the iterate with the
@@ -61,11 +61,19 @@
 //     0.040 after 300 sweeps, 0.019 after 2000 L-BFGS iterations).
 //
 // Circle domain: an inner circle crowded far below its natural size (a boundary of long
-// input length on a circle of tiny radius, ChineseDragon's inner hole) cannot take its
-// boundary faces' share of the area; it is enlarged (same centre) and reported
-// (`enlarged_holes`, `loops`, a warning); its loop is spread along the new circle and the
-// image vertices the enlarged disk covers are re-placed by the harmonic extension ("hole
-// fill" stage), so that the OT domain (the image triangulation) leaves the hole empty.
+// input length on a circle of tiny radius: head's eyes, the horns of a surface, the punctures
+// of ChineseDragon) cannot take its boundary faces' share of the area. Each group of such
+// circles is magnified together with the conformal image around it ("hole magnification"):
+// a similarity about the group's centre inside the group, a radial equalization of the
+// wanted measure (1-D transport along the radius) out to the nearest other circle, the
+// identity beyond (magnify_crowded_holes in the source; `enlarged_holes`, `loops`, a warning).
+// A circle the room left still keeps too small is enlarged in place: its loop is spread
+// along the new circle and the image vertices the enlarged disk covers are re-placed by the
+// harmonic extension ("hole fill" stage). In the classic step (`hole_targets`) the OT source
+// is the outer disk and each inner disk one more target of mass π r²: the hole moves to its
+// cell's centroid with the loop vertices' cells around it, instead of the loop vertices
+// being projected onto a fixed circle (which bunched them on one arc). The barrier repair
+// lets circle vertices slide along their circles when fixing them leaves folds.
 // Without the spread stage, or when it fails (conformal crowding): targets that coincide in double
 // precision are merged for the OT (each copy keeps its own mass share) and separated again
 // by the untangling; when the OT cannot start or converge from the conformal points (empty
@@ -157,6 +165,14 @@ struct AreaPreservingOptions {
   /// is enlarged to the natural radius (as far as the other circles leave room): a
   /// crowded hole's boundary faces could not get their share of the area otherwise.
   double hole_enlargement_threshold = 0.5;
+  /// Circle domain: the classic step's OT source is the whole outer disk, and each inner
+  /// circle's disk is one more target, of mass π r² at its centre (a convex source: the
+  /// cells of a hole's loop vertices then surround the hole's cell, and the hole moves to
+  /// its cell's centroid, its radius kept). False: the source is the current image
+  /// triangulation (density 1) and the loop vertices are projected radially onto their
+  /// fixed circles after the centroid step, which bunches them on one arc wherever the OT
+  /// moves a hole's neighbourhood far (measured with it: head 15, lion 146 folds left).
+  bool hole_targets = true;
   /// OT re-solves with masses corrected by the achieved vertex areas (0 = the plain
   /// centroid map of step 3). The iterate with the lowest logA (spread stage included) is kept.
   int mass_corrections = 3;
@@ -241,7 +257,10 @@ struct AreaPreservingResult {
   // flip guard
   Index folded_before_repair = 0;  ///< folded faces of the kept OT centroid map
   Index folded_faces = 0;          ///< after untangling and polish (0 unless reported)
-  Index forced_inversions = 0;     ///< circle domain: faces with all 3 vertices on one hole
+  /// Circle domain: faces with all 3 vertices on one inner circle that are left inverted (an
+  /// ear face is repaired by moving its ear vertex 5e-5 × the radius off the circle, as the
+  /// conformal map does). Not counted in folded_faces.
+  Index forced_inversions = 0;
   long untangle_moves = 0;
   long polish_moves = 0;
   int polish_lbfgs_iterations = 0;  ///< iterations of the global polish stage
