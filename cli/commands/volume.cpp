@@ -59,9 +59,10 @@ struct VolumeArgs {
 constexpr const char* kVolumePreserving = "volume-preserving";
 
 SphereMethod parse_sphere_method(const std::string& name) {
-  return name == "conformal" ? SphereMethod::Conformal
-         : name == "radial"  ? SphereMethod::Radial
-                             : SphereMethod::Auto;
+  return name == "conformal"         ? SphereMethod::Conformal
+         : name == "radial"          ? SphereMethod::Radial
+         : name == "area-preserving" ? SphereMethod::AreaPreserving
+                                     : SphereMethod::Auto;
 }
 
 std::string num(double x, int digits = 6) {
@@ -163,6 +164,7 @@ nlohmann::json volume_preserving_json(const VolumePreservingResult& p,
           {"boundary_slide_moves", p.boundary_slide_moves},
           {"untangle_passes", p.untangle_passes},
           {"untangle_free_vertices", p.untangle_free_vertices},
+          {"untangle_sliding_vertices", p.untangle_sliding_vertices},
           {"untangle_lbfgs_iterations", p.untangle_lbfgs_iterations},
           {"untangle_moves", p.untangle_moves},
           {"untangle_rings", p.untangle_rings},
@@ -210,9 +212,10 @@ CommandAction make_volume(CLI::App& app, const GlobalOptions& global) {
                   "or laplacian-pcg")
       ->check(CLI::IsMember({"multigrid", "cholmod", "jacobi-cg", "laplacian-pcg"}));
   cmd->add_option("--sphere", a->sphere,
-                  "Boundary sphere map: auto (radial if the boundary is already round), "
-                  "conformal or radial")
-      ->check(CLI::IsMember({"auto", "conformal", "radial"}));
+                  "Boundary sphere map: auto (radial if the boundary is already round, else "
+                  "conformal, area-preserving where the conformal map collapses faces), "
+                  "conformal, radial or area-preserving")
+      ->check(CLI::IsMember({"auto", "conformal", "radial", "area-preserving"}));
   cmd->add_option("--acap-iterations", a->acap_iterations, "ACAP rotation updates (1 = paper)")
       ->check(CLI::Range(1, 100));
   cmd->add_option("--report", a->report, "Write a JSON report (figures, seconds)");
@@ -470,6 +473,7 @@ CommandAction make_volume(CLI::App& app, const GlobalOptions& global) {
                            {"vertices", boundary.vertices.size()},
                            {"sphere_qc_mean", boundary.sphere_qc_mean},
                            {"sphere_flipped_faces", boundary.sphere_flipped_faces},
+                           {"sphere_log_area", boundary.sphere_log_area},
                            {"degenerate_faces", boundary.degenerate_faces},
                            {"conflicts", boundary.conflicts},
                            {"seconds", boundary.seconds}};

@@ -21,6 +21,7 @@
 #include "brenier/core/error.h"
 #include "brenier/io/atomic_file.h"
 #include "brenier/mesh/topology.h"
+#include "brenier/param/area_preserving.h"
 
 namespace brenier {
 
@@ -52,6 +53,22 @@ double elapsed(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+Index count_degenerate(const Points3& P, const Triangles& F) {
+  std::vector<double> a(F.rows());
+  double mean = 0;
+  for (Index f = 0; f < F.rows(); ++f) {
+    const Eigen::Vector3d e1 = (P.row(F(f, 1)) - P.row(F(f, 0))).transpose();
+    const Eigen::Vector3d e2 = (P.row(F(f, 2)) - P.row(F(f, 0))).transpose();
+    a[f] = 0.5 * e1.cross(e2).norm();
+    mean += a[f];
+  }
+  mean /= std::max<Index>(1, F.rows());
+  Index d = 0;
+  for (double x : a)
+    if (!(x > 1e-12 * mean)) ++d;
+  return d;
+}
+
 // Unit-sphere image of the boundary surface's vertices.
 Points3 sphere_positions(const SurfaceMesh& s, const BoundaryMapOptions& o, BoundaryMap& out) {
   const Index n = static_cast<Index>(s.V.rows());
@@ -71,30 +88,38 @@ Points3 sphere_positions(const SurfaceMesh& s, const BoundaryMapOptions& o, Boun
     out.method = "radial projection onto the unit sphere";
     return u;
   }
-  ConformalOptions co;
-  const ConformalResult cr = conformal_sphere_map(s, co);
-  u = cr.image;
-  for (Index i = 0; i < n; ++i) u.row(i).normalize();
-  out.sphere_qc_mean = cr.qc_mean;
-  out.sphere_flipped_faces = cr.flipped_faces;
-  out.method = "conformal sphere map (discrete conformal equivalence, Möbius-balanced)";
-  return u;
-}
-
-Index count_degenerate(const Points3& P, const Triangles& F) {
-  std::vector<double> a(F.rows());
-  double mean = 0;
-  for (Index f = 0; f < F.rows(); ++f) {
-    const Eigen::Vector3d e1 = (P.row(F(f, 1)) - P.row(F(f, 0))).transpose();
-    const Eigen::Vector3d e2 = (P.row(F(f, 2)) - P.row(F(f, 0))).transpose();
-    a[f] = 0.5 * e1.cross(e2).norm();
-    mean += a[f];
+  if (m == SphereMethod::Conformal) {
+    ConformalOptions co;
+    const ConformalResult cr = conformal_sphere_map(s, co);
+    u = cr.image;
+    for (Index i = 0; i < n; ++i) u.row(i).normalize();
+    out.sphere_qc_mean = cr.qc_mean;
+    out.sphere_flipped_faces = cr.flipped_faces;
+    out.method = "conformal sphere map (discrete conformal equivalence, Möbius-balanced)";
+    const Index collapsed = count_degenerate(u, s.F);
+    if (o.sphere != SphereMethod::Auto || collapsed == 0) return u;
+    out.method += " collapsed " + std::to_string(collapsed) + " faces to points";
   }
-  mean /= std::max<Index>(1, F.rows());
-  Index d = 0;
-  for (double x : a)
-    if (!(x > 1e-12 * mean)) ++d;
-  return d;
+  AreaPreservingOptions ao;
+  ao.target = ConformalTarget::Sphere;
+  ao.ot.tolerance = o.area_ot_tolerance;
+  ao.mass_corrections = 0;
+  ao.polish_sweeps = 0;
+  ao.polish_lbfgs_iterations = 0;
+  const AreaPreservingResult ar = area_preserving_map(s, ao);
+  u = ar.image;
+  for (Index i = 0; i < n; ++i) u.row(i).normalize();
+  out.sphere_used = SphereMethod::AreaPreserving;
+  out.sphere_qc_mean = ar.conformal.qc_mean;
+  out.sphere_flipped_faces = count_folded_faces_on_sphere(u, s.F);
+  out.sphere_log_area = ar.log_area_final;
+  const std::string ap =
+      "area-preserving sphere map (conformal map, OT on S2 to max relative error " +
+      std::to_string(ar.ot_max_relative_error) + ", flip repair; logA " +
+      std::to_string(ar.log_area_final) + ", " + std::to_string(out.sphere_flipped_faces) +
+      " folded faces)";
+  out.method = m == SphereMethod::AreaPreserving ? ap : out.method + "; replaced by the " + ap;
+  return u;
 }
 
 Points3 cube_positions(const Points3& u, const Triangles& F, Index& conflicts) {

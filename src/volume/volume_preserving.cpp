@@ -374,36 +374,40 @@ RepairStats slide_boundary(Work& w, int rounds, int max_rings) {
   return st;
 }
 
-/// Interior pass of the repair: the foldover-free untangler (untangle/untangle.h) on the
-/// interior vertices within `rings` rings of the inverted tets (all interior vertices when
-/// rings < 0), every other vertex fixed, the tets that touch a free vertex as its mesh.
-/// Reference of tet t: tet t of `shape` scaled to the volume target_t.
+/// Pass c of the repair: the foldover-free untangler (untangle/untangle.h) on the vertices
+/// within `rings` rings of the inverted tets (all vertices when rings < 0), every other vertex
+/// fixed, the tets that touch a free vertex as its mesh. Boundary vertices of that region are
+/// fixed too unless `slide`: then they slide on S² (SlidingConstraints), which is what an
+/// inverted tet with three corners on a face folded on the sphere needs. Reference of tet t:
+/// tet t of `shape` scaled to the volume target_t.
 struct InteriorUntangle {
-  Index free_vertices = 0, tets = 0;
+  Index free_vertices = 0, sliding_vertices = 0, tets = 0;
   UntangleResult result;
 };
 InteriorUntangle untangle_interior(Work& w, const Points3& shape, const VectorXd& target,
-                                   int rings, const UntangleOptions& options) {
+                                   int rings, bool slide, bool current_reference,
+                                   const UntangleOptions& options) {
   const Tetrahedra& T = *w.T;
   const Index n = w.X.rows(), m = T.rows();
   InteriorUntangle out;
   std::vector<char> freev(n, 0);
   std::vector<Index> set;
+  auto movable = [&](Index v) { return slide || !w.boundary[v]; };
   if (rings < 0) {
     for (Index v = 0; v < n; ++v)
-      if (!w.boundary[v] && !w.vtets[v].empty()) freev[v] = 1, set.push_back(v);
+      if (movable(v) && !w.vtets[v].empty()) freev[v] = 1, set.push_back(v);
   } else {
     for (Index t = 0; t < m; ++t)
       if (!(signed_volume(w.X, T, t) > 0))
         for (int k = 0; k < 4; ++k) {
           const Index v = T(t, k);
-          if (!w.boundary[v] && !freev[v]) freev[v] = 1, set.push_back(v);
+          if (movable(v) && !freev[v]) freev[v] = 1, set.push_back(v);
         }
     for (int g = 0; g < rings; ++g) {
       const std::size_t end = set.size();
       for (std::size_t i = 0; i < end; ++i)
         for (Index u : w.nbrs[set[i]])
-          if (!w.boundary[u] && !freev[u]) freev[u] = 1, set.push_back(u);
+          if (movable(u) && !freev[u]) freev[u] = 1, set.push_back(u);
     }
   }
   if (set.empty()) return out;
@@ -435,17 +439,37 @@ InteriorUntangle untangle_interior(Work& w, const Points3& shape, const VectorXd
     for (int k = 0; k < 4; ++k) TL(i, k) = local[T(tets[i], k)];
     vol[i] = target[tets[i]];
   }
-  const std::vector<Eigen::Matrix3d> ref = scaled_reference_tetrahedra(S, TL, vol);
+  std::vector<Eigen::Matrix3d> ref = scaled_reference_tetrahedra(S, TL, vol);
+  if (current_reference)
+    for (Index i = 0; i < ml; ++i) {
+      Eigen::Matrix3d D;
+      for (int k = 0; k < 3; ++k) D.col(k) = (X.row(TL(i, k + 1)) - X.row(TL(i, 0))).transpose();
+      if (D.determinant() > 1e-3 * 6 * vol[i]) ref[i] = D;
+    }
   auto inverted = [&](const Points3& P) {
     Index k = 0;
     for (Index t = 0; t < ml; ++t)
       if (!(signed_volume(P, TL, t) > 0)) ++k;
     return k;
   };
+  SlidingConstraints sliding;
+  if (slide) {
+    sliding.on.assign(nl, -1);
+    sliding.center.push_back(Vector3d::Zero());
+    sliding.radius.push_back(1.0);
+    for (Index i = 0; i < nl; ++i)
+      if (!fixed[i] && w.boundary[global[i]]) sliding.on[i] = 0, ++out.sliding_vertices;
+  }
   const Index before = inverted(X);
-  out.result = untangle_tetrahedra(X, TL, ref, fixed, {}, options);
+  out.result = untangle_tetrahedra(X, TL, ref, fixed, {}, options, sliding);
   out.free_vertices = static_cast<Index>(set.size());
   out.tets = ml;
+  // Sliding vertices exactly on S² (the untangler keeps them there up to rounding).
+  for (Index i = 0; i < nl; ++i)
+    if (slide && sliding.on[i] == 0) {
+      const double r = X.row(i).norm();
+      if (r > 0) X.row(i) /= r;
+    }
   // Kept only if it leaves fewer inverted tets (the untangler returns its best state, which
   // need not beat the start when it cannot untangle).
   if (X.allFinite() && inverted(X) < before)
@@ -890,6 +914,7 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
       const Index round_start = w.inverted();
       // 5b. tets with all four vertices on S²: boundary vertices moved on S² against the
       // constraints among boundary vertices only, the interior left to 5c
+      const bool slide = options.untangle_slide_boundary;
       if (inverted_boundary_tets(w.X, T, w.boundary) > 0) {
         const auto ts = Clock::now();
         const RepairStats rs =
@@ -897,20 +922,26 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
         R.boundary_slide_moves += rs.moves;
         stage("untangle boundary", ts);
       }
-      // 5c. interior: foldover-free untangling around the inverted tets, boundary fixed, the
-      // region grown while that helps
-      if (interior_helped && w.inverted() > inverted_boundary_tets(w.X, T, w.boundary)) {
+      // 5c. foldover-free untangling around the inverted tets (boundary vertices sliding on
+      // S², or fixed), the region grown while that helps
+      auto left_for_c = [&] {
+        return slide ? w.inverted() : w.inverted() - inverted_boundary_tets(w.X, T, w.boundary);
+      };
+      if (interior_helped && left_for_c() > 0) {
         const auto ts = Clock::now();
         const Index start = w.inverted();
         for (int rings : {2, 4}) {
-          if (w.inverted() <= inverted_boundary_tets(w.X, T, w.boundary)) break;
-          const InteriorUntangle iu = untangle_interior(w, shape, target, rings, options.untangle);
+          if (left_for_c() == 0) break;
+          const InteriorUntangle iu =
+              untangle_interior(w, shape, target, rings, slide,
+                                options.untangle_current_reference, options.untangle);
           ++R.untangle_passes;
           R.untangle_free_vertices = iu.free_vertices;
+          R.untangle_sliding_vertices = iu.sliding_vertices;
           R.untangle_lbfgs_iterations += iu.result.lbfgs_iterations;
         }
         interior_helped = w.inverted() < start;  // else not tried again in the next round
-        stage("untangle interior", ts);
+        stage(slide ? "untangle barrier (boundary sliding)" : "untangle interior", ts);
       }
       // 5d. what is left: kernel moves again
       if (w.inverted() > 0) {

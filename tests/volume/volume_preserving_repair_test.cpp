@@ -70,6 +70,32 @@ TEST(VolumePreservingRepair, OtInversionsRepairedWithBoundaryOnTheSphere) {
   EXPECT_NEAR(got / magnified_share(s, kFactor), 1.0, 0.02) << "input share " << s;
 }
 
+// Pass c alone (kernel moves off, polish off): the barrier untangling repairs every inverted
+// tet of the OT map, with the boundary vertices sliding on S² (kept on it exactly) as with
+// them fixed.
+TEST(VolumePreservingRepair, BarrierAloneWithSlidingBoundary) {
+  const TetMesh mesh = make_tet_ball({4, 1.0});
+  const std::vector<Index> region =
+      tets_in_sphere(mesh.V, mesh.T, Vector3d(kRegionX, 0, 0), kRegionR);
+  VolumePreservingOptions o;
+  o.tet_importance = tet_importance_from_region(mesh.num_tets(), region, kFactor);
+  o.mass_corrections = 3;
+  o.untangle_rounds = 0;
+  o.polish_sweeps = 0;
+  std::vector<Index> bnd;
+  (void)boundary_surface(mesh, &bnd);
+  for (bool slide : {false, true}) {
+    o.untangle_slide_boundary = slide;
+    const VolumePreservingResult r = volume_preserving_map(mesh, o);
+    ASSERT_GT(recount_inverted(mesh.V, mesh.T, r.image_ot), 0);
+    EXPECT_EQ(recount_inverted(mesh.V, mesh.T, r.image), 0) << "slide " << slide;
+    EXPECT_EQ(r.untangle_sliding_vertices > 0, slide);
+    EXPECT_GE(r.untangle_passes, 1);
+    for (Index b : bnd) EXPECT_NEAR(r.image.row(b).norm(), 1.0, 1e-12);
+    for (Index i = 0; i < r.image.rows(); ++i) EXPECT_LE(r.image.row(i).norm(), 1.0 + 1e-12);
+  }
+}
+
 #ifdef BRENIER_EXE
 TEST(VolumePreservingRepair, CliOutputMeshHasNoInvertedTet) {
   test::TempDir tmp;

@@ -6,7 +6,13 @@
 //    conformal_sphere_map, Möbius-balanced). SphereMethod::Radial instead projects each
 //    boundary vertex radially from the centroid of the boundary vertices onto the unit sphere
 //    (exact for meshes whose boundary already lies on a sphere around that point; used by
-//    tests, and by Auto when the boundary is round to 1e-9).
+//    tests, and by Auto when the boundary is round to 1e-9). SphereMethod::AreaPreserving is
+//    the area-preserving sphere map of the boundary (param/area_preserving.h: conformal map,
+//    OT on S², flip repair; no mass correction or polish, OT to `area_ot_tolerance`). Auto
+//    takes it when the conformal map collapses boundary faces to points (image area below
+//    1e-12 of the mean: on man.off 10 747 of 34 986 faces, the limbs squeezed by orders of
+//    magnitude), where a harmonic map has coincident boundary values and the OT coincident
+//    targets; `method` then says so.
 //  * Cube (CubeMethod::Patches, the default): the sphere map above, then the sphere cut into
 //    six patches by 12 mesh-edge paths. The 8 corners are the boundary vertices whose sphere
 //    images are closest to the directions (±1, ±1, ±1)/√3; each cube edge is the shortest
@@ -57,9 +63,12 @@ std::string_view to_string(VolumeCodomain codomain);
 VolumeCodomain parse_volume_codomain(std::string_view name);
 
 enum class SphereMethod {
-  Auto,       ///< Radial when the boundary is already round (1e-9 relative), else Conformal
-  Conformal,  ///< conformal_sphere_map of the boundary surface
-  Radial,     ///< radial projection from the boundary vertices' centroid
+  /// Radial when the boundary is already round (1e-9 relative), else Conformal, replaced by
+  /// AreaPreserving when the conformal map collapses faces to points (crowding)
+  Auto,
+  Conformal,       ///< conformal_sphere_map of the boundary surface
+  Radial,          ///< radial projection from the boundary vertices' centroid
+  AreaPreserving,  ///< area_preserving_map of the boundary surface onto S² (param module)
 };
 
 enum class CubeMethod {
@@ -73,6 +82,9 @@ struct BoundaryMapOptions {
   /// an InputError instead, set require_patches.
   CubeMethod cube = CubeMethod::Patches;
   bool require_patches = false;
+  /// AreaPreserving: max relative cell-area error of its OT on S² (the map only has to be
+  /// uncrowded and fold-free; it is the Dirichlet data of a harmonic map, not the result).
+  double area_ot_tolerance = 1e-3;
 };
 
 /// Dirichlet data of a volumetric map: positions for the boundary vertices of a tet mesh.
@@ -84,6 +96,7 @@ struct BoundaryMap {
   SphereMethod sphere_used = SphereMethod::Radial;
   double sphere_qc_mean = 0;    ///< conformal sphere map: area-weighted mean σmax/σmin
   Index sphere_flipped_faces = 0;
+  double sphere_log_area = 0;   ///< area-preserving sphere map: its logA (else 0)
   Index degenerate_faces = 0;   ///< boundary triangles of zero image area
   Index conflicts = 0;          ///< cube (snap): vertices whose labels could not be realized
   Index inverted_faces = 0;     ///< cube: boundary triangles oriented against their sphere image

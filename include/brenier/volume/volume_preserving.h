@@ -40,15 +40,22 @@
 //        moves of the boundary vertices on S² against the constraints among boundary vertices
 //        only (those tets, and each boundary face's cone to the origin, which keeps the faces
 //        oriented on the sphere), the interior tets left to c;
-//     c. the interior vertices within 2, then 4 rings of the inverted tets untangled by the
+//     c. the vertices within 2, then 4 rings of the inverted tets untangled by the
 //        foldover-free method of Garanzha et al. 2021 (untangle/untangle.h) with every other
-//        vertex fixed, the reference of each tet its input shape (`untangle_input_shape`; else
-//        its harmonic image) scaled to its wanted volume; a run is kept only if fewer tets
+//        vertex fixed; the boundary vertices of that region slide on S² (SlidingConstraints,
+//        `untangle_slide_boundary`; else they are fixed, and a tet whose boundary face is
+//        folded on the sphere cannot be repaired here). Reference of a tet that is positive
+//        in the image (volume above 1e-3 of its wanted one): itself (`untangle_current_
+//        reference`), so that only the folded region deforms; of the others, its input shape
+//        (`untangle_input_shape`; else its harmonic image) scaled to its wanted volume. (With
+//        the input shape for every tet the pass reduced nothing on hand or man: it pulled
+//        the whole region towards the input's shapes.) A run is kept only if fewer tets
 //        stay inverted (20 ε-updates of 100 L-BFGS steps at most; not run again when it
 //        helped nothing);
 //     d. kernel moves again; b–d are repeated (6 rounds at most) while a round lowers the
 //        number of inverted tets.
-//     The boundary stays on S² throughout (b moves on S², c keeps it fixed). What cannot be
+//     The boundary stays on S² throughout (b and c move it on S², exactly: c's sliding
+//     vertices are projected radially at the end). What cannot be
 //     repaired is counted in `inverted_tets` (`inverted_boundary_tets`: of them, those with
 //     all four vertices on S²) and in `warnings`, never hidden;
 //  6. local volume polish (`polish_sweeps`): nonlinear Gauss–Seidel on Σ_t log²(v_t / τ_t),
@@ -127,6 +134,13 @@ struct VolumePreservingOptions {
     return u;
   }();
   bool untangle_input_shape = true;
+  /// Repair, step 5c: the boundary vertices of the untangled region slide on S² (false: they
+  /// stay fixed, which cannot repair a tet whose boundary face is folded on the sphere).
+  bool untangle_slide_boundary = true;
+  /// Repair, step 5c: a tet that is positive in the image being repaired (volume above 1e-3
+  /// of its wanted one) is its own reference (J = I: the untangler leaves what is fine where
+  /// it is); only the others get the scaled input (or harmonic) shape.
+  bool untangle_current_reference = true;
   /// Repair, kernel moves (steps 5a, b, d): rounds over the bad vertices before the set is grown
   /// by one ring.
   int untangle_rounds = 20;
@@ -192,6 +206,7 @@ struct VolumePreservingResult {
   long boundary_slide_moves = 0;     ///< kernel moves of boundary vertices (step 5b)
   int untangle_passes = 0;           ///< interior untangler runs (step 5c)
   Index untangle_free_vertices = 0;  ///< free vertices of the last of them
+  Index untangle_sliding_vertices = 0;  ///< of those, boundary vertices sliding on S²
   long untangle_lbfgs_iterations = 0;
   long untangle_moves = 0;           ///< kernel moves of steps 5a and 5d
   int untangle_rings = 0;            ///< rings the set of those moves was grown by
