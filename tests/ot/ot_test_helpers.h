@@ -134,6 +134,21 @@ inline Points2 random_in_disk(int n, std::mt19937& rng, double radius = 1.0) {
   return P;
 }
 
+/// n targets uniform in the unit disk with the benchmark's non-uniform masses
+/// (1 + 5|y|²) · U(0.5, 1.5), drawn point then mass.
+inline void nonuniform_disk_targets(int n, std::mt19937& rng, Points2& y, VectorXd& nu) {
+  std::uniform_real_distribution<double> U(-1, 1), U01(0, 1);
+  y.resize(n, 2);
+  nu.resize(n);
+  for (int i = 0; i < n;) {
+    const Vector2d p(U(rng), U(rng));
+    if (p.squaredNorm() >= 1) continue;
+    y.row(i) = p.transpose();
+    nu[i] = (1 + 5 * p.squaredNorm()) * (0.5 + U01(rng));
+    ++i;
+  }
+}
+
 /// The Newton matrix of the power cells cells_of(w) (H_ij = −coupling_ij, H_ii = Σ_j
 /// coupling_ij) as a dense matrix, and the largest gap between its columns and central
 /// differences (step h) of the cell masses: an independent check of the exact Hessian.

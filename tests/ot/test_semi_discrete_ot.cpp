@@ -282,17 +282,10 @@ TEST(SemiDiscreteOt, ContrastThousandInTheDisk) {
 TEST(SemiDiscreteOt, AutomaticLinearSolverTakesMultigridForLargeDiagrams) {
   // 25 000 targets, non-uniform masses: Automatic builds an AMG hierarchy, factorizes nothing.
   std::mt19937 rng(5);
-  std::uniform_real_distribution<double> U(-1, 1), U01(0, 1);
   const int n = 25000;
-  Points2 y(n, 2);
-  VectorXd nu(n);
-  for (int i = 0; i < n;) {
-    const Vector2d p(U(rng), U(rng));
-    if (p.squaredNorm() >= 1) continue;
-    y.row(i) = p.transpose();
-    nu[i] = (1 + 5 * p.squaredNorm()) * (0.5 + U01(rng));
-    ++i;
-  }
+  Points2 y;
+  VectorXd nu;
+  test::nonuniform_disk_targets(n, rng, y, nu);
   const auto dom = PlanarDomain::disk();
   const auto R = solve_semi_discrete_ot(dom, y, nu);
   expect_converged(dom, y, R, 1e-6);
@@ -337,17 +330,10 @@ TEST(SemiDiscreteOt, LaterNewtonSystemsReuseTheFactorization) {
   // Non-uniform masses on 3000 targets: after the first factorization the Newton systems are
   // solved by CG preconditioned with it; the answer is the same fixed point, recomputed.
   std::mt19937 rng(77);
-  std::uniform_real_distribution<double> U(-1, 1), U01(0, 1);
   const int n = 3000;
-  Points2 y(n, 2);
-  VectorXd nu(n);
-  for (int i = 0; i < n;) {
-    const Vector2d p(U(rng), U(rng));
-    if (p.squaredNorm() >= 1) continue;
-    y.row(i) = p.transpose();
-    nu[i] = (1 + 5 * p.squaredNorm()) * (0.5 + U01(rng));
-    ++i;
-  }
+  Points2 y;
+  VectorXd nu;
+  test::nonuniform_disk_targets(n, rng, y, nu);
   const auto dom = PlanarDomain::disk();
   SemiDiscreteOtOptions o;
   o.tolerance = 1e-9;
