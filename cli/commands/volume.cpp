@@ -53,6 +53,7 @@ struct VolumeArgs {
   std::string cube_method = "patches";
   bool no_inversion_guard = false;
   bool no_repair = false;
+  bool untangle_fixed_boundary = false, untangle_current_reference = false;
   double trim_fraction = 0.003;
 };
 
@@ -264,6 +265,13 @@ CommandAction make_volume(CLI::App& app, const GlobalOptions& global) {
   cmd->add_flag("--no-inversion-guard", a->no_inversion_guard,
                 "ACAP: keep the plain solve even where it inverts tets the harmonic map keeps "
                 "positive");
+  cmd->add_flag("--untangle-fixed-boundary", a->untangle_fixed_boundary,
+                "volume-preserving: in the barrier repair, hold boundary vertices fixed instead "
+                "of sliding them on the sphere");
+  cmd->add_flag("--untangle-current-reference", a->untangle_current_reference,
+                "volume-preserving: in the barrier repair, a tet already positive is its own "
+                "reference (default: every tet's reference is the input tet scaled to its "
+                "wanted volume)");
   cmd->add_flag("--keep-boundary-centroids", a->keep_boundary_centroids,
                 "volume-preserving: leave boundary vertices at their cell centroids instead of "
                 "projecting them onto the sphere");
@@ -346,6 +354,8 @@ CommandAction make_volume(CLI::App& app, const GlobalOptions& global) {
       po.mass_corrections = a->mass_corrections;
       po.polish_sweeps = a->polish_sweeps;
       po.boundary_on_sphere = !a->keep_boundary_centroids;
+      po.untangle_slide_boundary = !a->untangle_fixed_boundary;
+      po.untangle_current_reference = a->untangle_current_reference;
       if (!a->importance.empty()) po.tet_importance = read_tet_importance_file(a->importance, mesh);
       pr = volume_preserving_map(mesh, boundary, po);
       if (!a->morph_to.empty()) {

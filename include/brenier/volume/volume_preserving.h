@@ -139,8 +139,11 @@ struct VolumePreservingOptions {
   bool untangle_slide_boundary = true;
   /// Repair, step 5c: a tet that is positive in the image being repaired (volume above 1e-3
   /// of its wanted one) is its own reference (J = I: the untangler leaves what is fine where
-  /// it is); only the others get the scaled input (or harmonic) shape.
-  bool untangle_current_reference = true;
+  /// it is); only the others get the scaled input (or harmonic) shape. Off by default: on
+  /// hand it leaves 1 tet inverted where the scaled input shapes leave none (logV 0.185
+  /// against 0.175); on man it is 3× faster (457 s against 1 321 s) but leaves 1 420 inverted
+  /// against 1 316.
+  bool untangle_current_reference = false;
   /// Repair, kernel moves (steps 5a, b, d): rounds over the bad vertices before the set is grown
   /// by one ring.
   int untangle_rounds = 20;
