@@ -701,28 +701,32 @@ UntangleResult untangle_impl(PointsD& X, const Elements& E, const std::vector<Ma
   return Untangler<D>(X, E, reference, fixed, weight, options, sliding).run();
 }
 
+// E_ε of X with every vertex free (the energy the untanglers minimize).
+template <int D, class PointsD, class Elements, class Mat>
+double energy_impl(const PointsD& X, const Elements& E, const std::vector<Mat>& reference,
+                   const std::vector<double>& weight, double theta, double epsilon,
+                   PointsD* gradient) {
+  PointsD P = X;
+  UntangleOptions options;
+  options.theta = theta;
+  const std::vector<char> fixed(X.rows(), 0);
+  return Untangler<D>(P, E, reference, fixed, weight, options).energy_at(epsilon, gradient);
+}
+
 }  // namespace
 
 double untangle_energy(const Points2& X, const Triangles& F,
                        const std::vector<Eigen::Matrix2d>& reference,
                        const std::vector<double>& weight, double theta, double epsilon,
                        Points2* gradient) {
-  Points2 P = X;
-  UntangleOptions options;
-  options.theta = theta;
-  const std::vector<char> fixed(X.rows(), 0);
-  return Untangler<2>(P, F, reference, fixed, weight, options).energy_at(epsilon, gradient);
+  return energy_impl<2>(X, F, reference, weight, theta, epsilon, gradient);
 }
 
 double untangle_energy(const Points3& X, const Tetrahedra& T,
                        const std::vector<Eigen::Matrix3d>& reference,
                        const std::vector<double>& weight, double theta, double epsilon,
                        Points3* gradient) {
-  Points3 P = X;
-  UntangleOptions options;
-  options.theta = theta;
-  const std::vector<char> fixed(X.rows(), 0);
-  return Untangler<3>(P, T, reference, fixed, weight, options).energy_at(epsilon, gradient);
+  return energy_impl<3>(X, T, reference, weight, theta, epsilon, gradient);
 }
 
 UntangleResult untangle_triangles(Points2& X, const Triangles& F,
