@@ -420,8 +420,11 @@ ConformalResult planar_circle_map(const SurfaceMesh& mesh, const ConformalOption
     const bool final_pass = change <= opt.circle_tolerance;
     // Inexact inner solves: the flow only has to be accurate to a fraction of the targets'
     // current change (measured: 5 % keeps one Newton step per refresh and the same fixed point).
+    // Capped at 1e-2 rad (the first solve, whose change is unknown, and any while the targets
+    // move by more than 0.2 rad): measured one Newton step fewer than a 1e-3 cap on lion-head,
+    // mushroom and nefertiti, the same refreshes, fixed point and QC.
     fo.tolerance = final_pass ? opt.curvature_tolerance
-                              : std::max(opt.curvature_tolerance, std::min(1e-3, 0.05 * change));
+                              : std::max(opt.curvature_tolerance, std::min(1e-2, 0.05 * change));
     const FlowStats st = solve_flow(T, target, fixed, fo, workspace);
     res.newton_iterations += st.iterations;
     if (!st.status)

@@ -34,7 +34,8 @@ struct SourceFace {
 class Layout {
  public:
   Layout(const QcConstraints& c, const Triangles& F, const Points3& P,
-         std::vector<Vector2d> center_hint, std::vector<double> radius_hint)
+         std::vector<Vector2d> center_hint, std::vector<double> radius_hint,
+         const std::vector<double>& vertex_weight)
       : c_(c), n_(static_cast<int>(P.rows())), center_hint_(std::move(center_hint)),
         radius_hint_(std::move(radius_hint)) {
     offset_.assign(n_, -1);
@@ -51,7 +52,12 @@ class Layout {
     size_ = k;
     // Diagonal preconditioner: squared local length scale of each variable (mean image edge
     // length at the vertex, in the variable's units), so that tiny and large regions of the
-    // image (conformal factors spanning decades) descend at the same pace.
+    // image (conformal factors spanning decades) descend at the same pace; divided by the
+    // vertex's relative input area when vertex_weight is given (the energy weighs each face by
+    // its input area, so its curvature at a vertex grows with that area). Measured: with it 25
+    // iterations end below the QC of 40 without it on lion-head, mannequin-devil and mushroom
+    // (nefertiti: 1.0985 against 1.0981); on the sphere man's QC came out higher with it
+    // (1.239 against 1.227 in 25 iterations), so the sphere does not use it.
     std::vector<double> h(n_, 0.0);
     std::vector<int> cnt(n_, 0);
     for (Index f = 0; f < F.rows(); ++f)
@@ -62,6 +68,9 @@ class Layout {
         ++cnt[a], ++cnt[b];
       }
     for (int v = 0; v < n_; ++v) h[v] = cnt[v] ? h[v] / cnt[v] : 1.0;
+    if (!vertex_weight.empty())
+      for (int v = 0; v < n_; ++v)
+        if (vertex_weight[v] > 0) h[v] /= std::sqrt(vertex_weight[v]);
     scale2_.setOnes(size_);
     std::vector<double> loop_h(nloops_, kInf), loop_r(nloops_, 1.0);
     for (int v = 0; v < n_; ++v) {
@@ -586,7 +595,17 @@ QcDescentStats descend_qc(const SurfaceMesh& mesh, const QcConstraints& c, Point
     center[j] = Vector2d(static_cast<double>(cc.real()), static_cast<double>(cc.imag()));
     radius[j] = static_cast<double>(r);
   }
-  const Layout L(c, mesh.F, P, center, radius);
+  // Planar: the preconditioner also divides by each vertex's share of the input area (the
+  // energy's weight there), see Layout.
+  std::vector<double> weight;
+  if (!c.sphere) {
+    const VectorXd A = vertex_areas(mesh);
+    const Index used = (A.array() > 0).count();
+    const double mean = used > 0 ? A.sum() / static_cast<double>(used) : 1.0;
+    weight.resize(A.size());
+    for (Index v = 0; v < A.size(); ++v) weight[v] = A[v] / mean;
+  }
+  const Layout L(c, mesh.F, P, center, radius, weight);
   VectorXd x = L.pack(P, center, radius);
   Points3 Q = P;
   L.unpack(x, Q);  // ears moved to their depth, loop vertices onto their circles

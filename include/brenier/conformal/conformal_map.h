@@ -106,7 +106,9 @@ struct ConformalOptions {
   /// the ear vertices of inner loops (see ConformalResult::ear_faces). Skipped for the sphere
   /// when three_points is set.
   bool qc_descent = true;
-  int qc_descent_iterations = 40;  ///< L-BFGS iterations at most (0: off; measured: 40 keep most of the gain)
+  /// L-BFGS iterations at most (0: off). Measured: 25 keep the QC at or below the anchors on
+  /// every disk, sphere and circle-domain mesh of bench_conformal (40 gain a little more).
+  int qc_descent_iterations = 25;
   /// Sphere: vertex removed during the computation (−1: automatic, the one with the best-shaped star).
   Index puncture_vertex = -1;
   /// Sphere: Möbius balancing (area centroid of the image at the origin).
