@@ -55,6 +55,14 @@ PowerDiagram2 PowerDiagram2::build(const Points2& sites, const VectorXd& weights
         v->info() = i;
         hint = v->face();
       }
+      if (neighbors_only_if_all_visible && rt.number_of_hidden_vertices() > 0) {
+        // A hidden site stays hidden whatever is inserted after it (the lower hull of the
+        // lifted sites only goes down): stop here. Sites not yet inserted count as hidden.
+        for (auto u = rt.finite_vertices_begin(); u != rt.finite_vertices_end(); ++u)
+          d.hidden[u->info()] = 0;
+        d.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        return d;
+      }
     }
   } else {
     std::vector<std::pair<WPoint, Index>> pts;

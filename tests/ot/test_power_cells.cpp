@@ -187,6 +187,41 @@ TEST(PowerCells, PresortedInsertionGivesTheSameDiagram) {
     }
 }
 
+TEST(PowerCells, BuildStoppingAtAHiddenSiteAgreesWithTheFullBuild) {
+  // Spatially sorted sites; weights that hide some sites, then weights that hide none. The
+  // build that stops at the first hidden site must report a hidden site exactly when the
+  // full build has one, the site it stopped at among those the full build hides (a hidden
+  // site stays hidden), and with none hidden the same neighbour lists.
+  std::mt19937 rng(17);
+  const int n = 3000;
+  const Points2 y0 = test::random_points(n, rng, -1, 1);
+  const std::vector<Index> order = spatial_sort_order(y0);
+  Points2 y(n, 2);
+  for (int k = 0; k < n; ++k) y.row(k) = y0.row(order[k]);
+  std::uniform_real_distribution<double> U(0, 1);
+  VectorXd hiding(n), mild(n);
+  for (int i = 0; i < n; ++i) {
+    hiding[i] = 0.02 * U(rng);   // spacing² ~ 1.3e-3: many sites hidden
+    mild[i] = 1e-5 * U(rng);     // none hidden
+  }
+  for (const VectorXd* w : {&hiding, &mild}) {
+    const PowerDiagram2 full = PowerDiagram2::build(y, *w, true);
+    const PowerDiagram2 stop = PowerDiagram2::build(y, *w, true, true);
+    if (w == &hiding) ASSERT_GT(full.num_hidden(), 10);
+    if (w == &mild) ASSERT_EQ(full.num_hidden(), 0);
+    EXPECT_EQ(stop.num_hidden() > 0, full.num_hidden() > 0);
+    bool common = false;
+    for (Index i = 0; i < n; ++i) common = common || (full.hidden[i] && stop.hidden[i]);
+    EXPECT_EQ(common, full.num_hidden() > 0);
+    if (full.num_hidden() == 0) {
+      EXPECT_EQ(stop.offsets, full.offsets);
+      EXPECT_EQ(stop.neighbors, full.neighbors);
+    } else {
+      EXPECT_TRUE(stop.neighbors.empty());
+    }
+  }
+}
+
 TEST(PowerCells, SvgOfAMeshDomainIsClippedToItsBoundaryLoops) {
   // A square with a square hole: the cells (clipped to the bounding box for drawing) are
   // painted through a clip path of two loops, so nothing lands on the hole.

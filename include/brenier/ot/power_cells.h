@@ -19,8 +19,9 @@ struct PowerCellOptions {
   /// The sites are in a spatial order (spatial_sort_order): see PowerDiagram2::build.
   bool sites_spatially_sorted = false;
   /// When some site is hidden (its cell is empty in the whole plane), return at once with
-  /// empty_cells = the number of hidden sites and zero integrals (a rejected Newton trial
-  /// needs no more).
+  /// empty_cells ≥ 1 and zero integrals (a rejected Newton trial needs no more); with
+  /// sites_spatially_sorted the construction itself stops at the first hidden site, and
+  /// empty_cells counts it and the sites not inserted by then.
   bool stop_if_hidden = false;
 };
 

@@ -36,7 +36,10 @@ struct PowerDiagram2 {
   /// (what a solver building many diagrams of the same sites saves).
   /// neighbors_only_if_all_visible: when some site is hidden, return with `hidden` filled
   /// and no neighbour lists (offsets all 0, neighbors empty): what a solver that rejects
-  /// such weights needs, without the cost of extracting the combinatorics.
+  /// such weights needs, without the cost of extracting the combinatorics. With both flags
+  /// the construction stops at the first site found hidden (a hidden site stays hidden
+  /// whatever is inserted later): `hidden` then also marks the sites not yet inserted, so
+  /// num_hidden() is at least 1 but not the exact count.
   static PowerDiagram2 build(const Points2& sites, const VectorXd& weights,
                              bool sites_spatially_sorted = false,
                              bool neighbors_only_if_all_visible = false);
