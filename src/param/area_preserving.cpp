@@ -1403,6 +1403,54 @@ void magnify_crowded_holes(const SurfaceMesh& mesh, const VectorXd& q, AreaPrese
   }
 }
 
+/// Circle domain: the outer loop's image polygon when it is coarse. The mesh can only cover
+/// the polygon of its outer loop's image vertices; when that polygon lacks more than
+/// `deficit` of the disk's area (a loop of a few vertices: ChineseDragon's outer loop is a
+/// triangle), its vertices are re-placed along the circle by the loop's input edge lengths
+/// (the rotation kept: the mean angular change is 0), so that the polygon is as large and as
+/// true to the input as the loop allows: the new positions, in loop order (counter-clockwise),
+/// are returned, the OT source then. Empty otherwise (the disk is the source, its arcs exact).
+Points2 coarse_outer_polygon(const SurfaceMesh& mesh, const ImageCircle& c, const Points3& X,
+                             double deficit) {
+  const std::size_t k = c.vertices.size();
+  if (!(deficit > 0) || k < 3 || !(c.radius > 0)) return {};
+  auto polygon_area = [&](const Points3& P) {
+    double a = 0;
+    for (std::size_t i = 0; i < k; ++i) {
+      const Index u = c.vertices[i], v = c.vertices[(i + 1) % k];
+      a += 0.5 * ((P(u, 0) - c.center.x()) * (P(v, 1) - c.center.y()) -
+                  (P(v, 0) - c.center.x()) * (P(u, 1) - c.center.y()));
+    }
+    return a;
+  };
+  const double disk = std::numbers::pi * c.radius * c.radius;
+  if (polygon_area(X) >= (1 - deficit) * disk) return {};
+  // cumulative input length along the loop → angle, then the rotation that keeps the mean
+  std::vector<double> t(k, 0);
+  double length = 0;
+  for (std::size_t i = 0; i < k; ++i) {
+    t[i] = length;
+    length += (mesh.V.row(c.vertices[(i + 1) % k]) - mesh.V.row(c.vertices[i])).norm();
+  }
+  if (!(length > 0)) return {};
+  const double two_pi = 2 * std::numbers::pi;
+  double shift_sin = 0, shift_cos = 0;
+  for (std::size_t i = 0; i < k; ++i) {
+    const Index v = c.vertices[i];
+    const double old = std::atan2(X(v, 1) - c.center.y(), X(v, 0) - c.center.x());
+    const double d = old - two_pi * t[i] / length;
+    shift_sin += std::sin(d), shift_cos += std::cos(d);
+  }
+  const double shift = std::atan2(shift_sin, shift_cos);
+  Points2 P(static_cast<Index>(k), 2);
+  for (std::size_t i = 0; i < k; ++i) {
+    const double a = shift + two_pi * t[i] / length;
+    P.row(static_cast<Index>(i)) << c.center.x() + c.radius * std::cos(a),
+        c.center.y() + c.radius * std::sin(a);
+  }
+  return P;
+}
+
 /// Circle domain: inner circles still far smaller than their natural radius (after
 /// magnify_crowded_holes) are enlarged to it, keeping their centre, as far as the outer
 /// circle and the other holes leave room (90 % of the gap).
@@ -1507,11 +1555,33 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
   w.loop.assign(n, -1);
   w.loop_nbrs.assign(n, {-1, -1});
   w.forced.assign(m, false);
+  Points2 outer_polygon;  // circle domain: the coarse outer loop's polygon (empty: the disk)
+  const std::vector<Index>* outer_corners = nullptr;  // its vertices, in order
+  // a coarse outer loop's vertices at their polygon's corners
+  const auto place_outer_corners = [&](Points3& P) {
+    if (!outer_corners || P.rows() != n || outer_polygon.rows() != Index(outer_corners->size()))
+      return;
+    for (std::size_t i = 0; i < outer_corners->size(); ++i)
+      P.row((*outer_corners)[i]) << outer_polygon(Index(i), 0), outer_polygon(Index(i), 1), 0;
+  };
   std::vector<double> magnified_radius;  // circle domain: radii after the magnification
   double magnified_stage_seconds = -1;
   Points3 X_magnified;
   if (!sphere) {
     R.loops = C.loops;
+    if (target == ConformalTarget::CircleDomain)
+      for (const ImageCircle& c : R.loops)
+        if (c.outer) {
+          outer_polygon = coarse_outer_polygon(mesh, c, w.X, options.outer_polygon_deficit);
+          outer_corners = &c.vertices;
+          if (outer_polygon.rows() > 0) {
+            R.outer_polygon_vertices = outer_polygon.rows();
+            R.warnings.push_back(
+                "the outer loop has " + std::to_string(outer_polygon.rows()) +
+                " vertices: the image covers their inscribed polygon, its vertices spread "
+                "along the circle by input length, and the OT source is that polygon");
+          }
+        }
     if (target == ConformalTarget::CircleDomain) {
       const auto tm = Clock::now();
       X_magnified = w.X;
@@ -1540,6 +1610,9 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
   }
   R.forced_inversions = static_cast<Index>(std::count(w.forced.begin(), w.forced.end(), true));
   R.stages.push_back({"conformal", log_area_mean(w, q), w.folded(), 0, 0, elapsed_seconds(tc)});
+  // (after the conformal stage's figures; the magnification keeps the outer loop)
+  place_outer_corners(w.X);
+  place_outer_corners(X_magnified);
   if (magnified_stage_seconds >= 0) {
     w.X = X_magnified;
     R.stages.push_back({"hole magnification", log_area_mean(w, q), w.folded(), 0, 0,
@@ -1826,8 +1899,11 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
       else hole_loops.push_back(l);
     }
   const Index nh = static_cast<Index>(hole_loops.size());
-  const PlanarDomain domain = nh > 0 ? PlanarDomain::disk(w.center[outer_loop], w.radius[outer_loop])
-                                     : make_domain();
+  const bool polygon_source = nh > 0 && outer_polygon.rows() >= 3;
+  const PlanarDomain domain =
+      polygon_source ? PlanarDomain::convex_polygon(outer_polygon)
+      : nh > 0       ? PlanarDomain::disk(w.center[outer_loop], w.radius[outer_loop])
+                     : make_domain();
   R.domain_measure = sphere ? 4 * std::numbers::pi : domain.measure();
   std::vector<Vector2d> hole_start;  // the hole targets (fixed over the solves)
   for (std::size_t l : hole_loops) {
@@ -1986,6 +2062,7 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
       w.X.row(i) = cent.row(rep[i]);
       w.project(i);
     }
+    if (polygon_source) place_outer_corners(w.X);  // the corners stay where the source has them
     const double la = log_area_mean(w, q);
     const Index fo = w.folded();
     R.stages.push_back({s == 0 ? "ot" : "ot+correction " + std::to_string(s), la, fo, err, iters,
@@ -2028,7 +2105,11 @@ AreaPreservingResult area_preserving_map(const SurfaceMesh& mesh,
                         w.folded(), 0, 0, elapsed_seconds(tp)});
     if (options.polish_lbfgs_iterations > 0) {
       const auto tl = Clock::now();
-      const LbfgsStats ls = polish_lbfgs(w, mesh.V, q, options.polish_lbfgs_iterations,
+      const int cap = R.outer_polygon_vertices > 0
+                          ? std::max(options.polish_lbfgs_iterations,
+                                     options.polish_lbfgs_iterations_polygon)
+                          : options.polish_lbfgs_iterations;
+      const LbfgsStats ls = polish_lbfgs(w, mesh.V, q, cap,
                                          options.polish_lbfgs_tolerance, options.polish_angle_weight);
       R.polish_lbfgs_iterations = ls.iterations;
       R.stages.push_back({"polish, L-BFGS (" + std::to_string(ls.iterations) + " iterations)",

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <vector>
 
@@ -301,6 +302,65 @@ TEST(AreaPreserving, CircleDomainWithCrowdedHolesFromWrittenFile) {
     for (std::size_t k = 1; k < angle.size(); ++k) gap = std::max(gap, angle[k] - angle[k - 1]);
     EXPECT_LT(gap, std::numbers::pi / 2) << "loop of " << loop.vertices.size() << " vertices";
   }
+}
+
+/// An icosphere stretched 8× along z with the face nearest each pole removed: a long body
+/// between two punctures whose boundary loops are triangles, as ChineseDragon-10kv's are. Its
+/// conformal circle domain crowds exponentially along the body, and its outer loop of three
+/// vertices can only span the inscribed triangle of the unit circle.
+SurfaceMesh punctured_long_sphere() {
+  SurfaceMesh m = make_icosphere({.subdivisions = 3});
+  for (Index i = 0; i < m.num_vertices(); ++i) m.V(i, 2) *= 8;
+  Index top = 0, bottom = 0;
+  double hi = -std::numeric_limits<double>::infinity(), lo = -hi;
+  for (Index f = 0; f < m.num_faces(); ++f) {
+    const double z = (m.V(m.F(f, 0), 2) + m.V(m.F(f, 1), 2) + m.V(m.F(f, 2), 2)) / 3;
+    if (z > hi) hi = z, top = f;
+    if (z < lo) lo = z, bottom = f;
+  }
+  Triangles F(m.num_faces() - 2, 3);
+  for (Index f = 0, k = 0; f < m.num_faces(); ++f)
+    if (f != top && f != bottom) F.row(k++) = m.F.row(f);
+  m.F = F;
+  return m;
+}
+
+TEST(AreaPreserving, CircleDomainOfALongPuncturedSphereFromWrittenFile) {
+  const SurfaceMesh mesh = punctured_long_sphere();
+  AreaPreservingOptions o;
+  o.target = ConformalTarget::CircleDomain;
+  const AreaPreservingResult r = area_preserving_map(mesh, o);
+  ASSERT_EQ(r.loops.size(), 2u);
+  const AreaCheck conformal = check_areas(mesh.V, r.conformal.image, mesh.F, false);
+  EXPECT_GT(conformal.log_area_mean, 2.0);  // crowded along the body
+  // the outer triangle's polygon was the OT source (the disk's rim folded faces before:
+  // measured with outer_polygon_deficit = 0: 8 folds left, logA 0.47)
+  EXPECT_EQ(r.outer_polygon_vertices, 3);
+  EXPECT_LE(r.ot_max_relative_error, 1e-6);
+  const SurfaceMesh back = written_image(mesh, r);
+  ASSERT_EQ(back.num_vertices(), mesh.num_vertices());
+  const AreaCheck c = check_areas(mesh.V, back.V, mesh.F, false);
+  EXPECT_EQ(c.flips, 0);
+  EXPECT_LT(c.log_area_mean, 0.02) << "conformal " << conformal.log_area_mean;
+  for (const ImageCircle& loop : r.loops) {
+    ASSERT_EQ(loop.vertices.size(), 3u);
+    for (Index v : loop.vertices) {
+      const Vector2d d = Vector2d(back.V(v, 0), back.V(v, 1)) - loop.center;
+      EXPECT_LE(std::abs(d.norm() - loop.radius) / loop.radius, 1e-4);
+    }
+  }
+  // the outer triangle spread around the unit circle, not a sliver of it
+  const ImageCircle& outer = r.loops[0].outer ? r.loops[0] : r.loops[1];
+  EXPECT_NEAR(outer.radius, 1.0, 1e-12);
+  double corner = std::numbers::pi;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const Vector2d a = Vector2d(back.V(outer.vertices[i], 0), back.V(outer.vertices[i], 1)) - outer.center;
+    const Vector2d b =
+        Vector2d(back.V(outer.vertices[(i + 1) % 3], 0), back.V(outer.vertices[(i + 1) % 3], 1)) -
+        outer.center;
+    corner = std::min(corner, std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)));
+  }
+  EXPECT_GT(corner, std::numbers::pi / 3);
 }
 
 double region_share(const Points3& P, const Triangles& F, const std::vector<Index>& region) {

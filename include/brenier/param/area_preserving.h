@@ -73,7 +73,11 @@
 // is the outer disk and each inner disk one more target of mass π r²: the hole moves to its
 // cell's centroid with the loop vertices' cells around it, instead of the loop vertices
 // being projected onto a fixed circle (which bunched them on one arc). The barrier repair
-// lets circle vertices slide along their circles when fixing them leaves folds.
+// lets circle vertices slide along their circles when fixing them leaves folds. An outer
+// loop of a few vertices (ChineseDragon-10kv's is a triangle) can only span their inscribed
+// polygon, whatever the map: its vertices are spread along the circle by input length and
+// the OT source is that polygon, not the disk (`outer_polygon_deficit`,
+// `outer_polygon_vertices`, a warning); with the disk, the faces sent to its rim folded.
 // Without the spread stage, or when it fails (conformal crowding): targets that coincide in double
 // precision are merged for the OT (each copy keeps its own mass share) and separated again
 // by the untangling; when the OT cannot start or converge from the conformal points (empty
@@ -165,6 +169,13 @@ struct AreaPreservingOptions {
   /// is enlarged to the natural radius (as far as the other circles leave room): a
   /// crowded hole's boundary faces could not get their share of the area otherwise.
   double hole_enlargement_threshold = 0.5;
+  /// Circle domain: when the polygon of the outer loop's conformal image vertices lacks more
+  /// than this fraction of the outer disk's area (a loop of a few vertices, which the mesh
+  /// cannot bend to a circle: ChineseDragon-10kv's outer loop is a triangle), the loop's
+  /// vertices are spread along the circle by input edge length and the classic step's OT
+  /// source is their polygon instead of the disk (the disk's rim beyond the polygon, which
+  /// no face can cover, would fold the faces sent there). 0 = always the disk.
+  double outer_polygon_deficit = 0.02;
   /// Circle domain: the classic step's OT source is the whole outer disk, and each inner
   /// circle's disk is one more target, of mass π r² at its centre (a convex source: the
   /// cells of a hole's loop vertices then surround the hole's cell, and the hole moves to
@@ -203,6 +214,12 @@ struct AreaPreservingOptions {
   /// that the vertex-by-vertex sweeps reduce only slowly. Stops when 10 iterations lower the
   /// energy by less than polish_lbfgs_tolerance (relative).
   int polish_lbfgs_iterations = 2000;
+  /// The L-BFGS cap instead when the OT source was a coarse outer loop's polygon
+  /// (outer_polygon_deficit): a punctured surface, whose long tube between the punctures
+  /// converges slowest (ChineseDragon-10kv: logA 0.0199 when stopped at 2000 iterations,
+  /// 0.0171 at 5000). Elsewhere the extra iterations gain little for their time (bunny00:
+  /// 0.0022 → 0.0021 for 1800 more iterations, ~220 s on a loaded machine).
+  int polish_lbfgs_iterations_polygon = 5000;
   double polish_lbfgs_tolerance = 1e-4;
 };
 
@@ -246,6 +263,9 @@ struct AreaPreservingResult {
   /// crowded inner circle excepted; disk: the unit circle; sphere: empty).
   std::vector<ImageCircle> loops;
   Index enlarged_holes = 0;
+  /// Circle domain: vertices of the outer loop when the OT source was their polygon
+  /// (AreaPreservingOptions::outer_polygon_deficit); 0 when it was the disk.
+  Index outer_polygon_vertices = 0;
   /// Crowding rounds run (0: the conformal image was resolvable) and the conformal image
   /// points found crowded in the first.
   int crowding_rounds = 0;
