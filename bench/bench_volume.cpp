@@ -9,6 +9,12 @@
 //   bench_volume --omega-sweep MODEL [--codomain ball|cube]
 //                (only the ω sweep 0.1 … 0.9 of guarded ACAP on MODEL: "generated" for the
 //                 generated ball, else a libcgal-demo name such as bunny00)
+//   bench_volume --preserving MODEL,... [--no-global-untangle]
+//                (only the volume-preserving maps onto the ball: per model, the harmonic map's
+//                 and the volume-preserving map's logV (mean, SD), inverted tets, E_angle,
+//                 E_volume, the OT error, iterations, continuation stages, the stages'
+//                 figures, seconds (wall, CPU) and peak memory; MODEL: "generated", a
+//                 libcgal-demo name, or a path to a .mesh tet mesh used as is)
 // --scaling runs the size sweep on generated balls in a box (M half cells per axis, 6·(2M)³
 // tets: M = 28 gives 1.05M, M = 35 gives 2.06M; default 8,12,…,35): harmonic and ACAP with
 // the multigrid solver, beside (up to 1.1M tets) harmonic CHOLMOD and ACAP Laplacian-PCG
@@ -34,6 +40,7 @@
 #include "brenier/metrics/volume_distortion.h"
 #include "brenier/volume/boundary_map.h"
 #include "brenier/volume/tetrahedralize.h"
+#include "brenier/volume/volume_preserving.h"
 #include "brenier/volume/volumetric_map.h"
 #include "bench_support.h"
 
@@ -269,6 +276,74 @@ std::vector<int> parse_list(const std::string& s) {
   return out;
 }
 
+/// The volume-preserving map of one model beside its harmonic map (bench_volume --preserving).
+json preserving_entry(const std::string& name, const TetMesh& m, bool global_untangle) {
+  std::cerr << "volume-preserving " << name << " (" << m.num_vertices() << " V, " << m.num_tets()
+            << " T)\n";
+  VolumePreservingOptions o;
+  o.global_untangle = global_untangle;
+  reset_peak_memory();
+  const double c0 = bench::cpu_now();
+  const VolumePreservingResult r = volume_preserving_map(m, o);
+  const double cpu = bench::cpu_now() - c0;
+  const VolumeMapMetrics qh = volume_map_metrics(m.V, r.tets, r.harmonic_image);
+  const VolumeMapMetrics qf = volume_map_metrics(m.V, r.tets, r.image);
+  json stages = json::array();
+  for (const VolumePreservingStage& st : r.stages)
+    stages.push_back({{"name", st.name},
+                      {"log_volume_mean", st.log_volume_mean},
+                      {"log_volume_sd", st.log_volume_sd},
+                      {"inverted_tets", st.inverted_tets},
+                      {"ot_max_relative_error", st.ot_max_relative_error},
+                      {"ot_iterations", st.ot_iterations},
+                      {"seconds", st.seconds}});
+  const UntangleResult& g = r.global_untangle;
+  return {{"model", name},
+          {"vertices", m.num_vertices()},
+          {"tets", m.num_tets()},
+          {"boundary", boundary_json(r.boundary)},
+          {"harmonic",
+           {{"log_volume_mean", r.log_volume_harmonic},
+            {"log_volume_sd", r.log_volume_harmonic_sd},
+            {"inverted_tets", qh.inverted_tets},
+            {"e_angle", qh.e_angle},
+            {"e_volume", qh.e_volume},
+            {"seconds", r.harmonic_seconds}}},
+          {"ot",
+           {{"max_relative_error", r.ot_max_relative_error},
+            {"rms_relative_error", r.ot_rms_relative_error},
+            {"iterations", r.ot_iterations},
+            {"solves", r.ot_solves},
+            {"continuation_stages", r.ot_continuation_stages},
+            {"relaxed_target_sweeps", r.relaxed_target_sweeps},
+            {"start", r.ot_start},
+            {"log_volume_mean", r.log_volume_ot},
+            {"log_volume_sd", r.log_volume_ot_sd},
+            {"inverted_tets", r.inverted_before_repair},
+            {"seconds", r.ot_seconds}}},
+          {"global_untangle",
+           {{"enabled", global_untangle},
+            {"inverted_after", g.inverted_after},
+            {"order_inverted_after", g.order_inverted_after},
+            {"outer_iterations", g.outer_iterations},
+            {"lbfgs_iterations", g.lbfgs_iterations},
+            {"evaluations", g.evaluations},
+            {"seconds", r.global_untangle_seconds}}},
+          {"volume_preserving",
+           {{"log_volume_mean", r.log_volume_final},
+            {"log_volume_sd", r.log_volume_final_sd},
+            {"inverted_tets", qf.inverted_tets},
+            {"e_angle", qf.e_angle},
+            {"e_volume", qf.e_volume},
+            {"repair_seconds", r.repair_seconds},
+            {"polish_seconds", r.polish_seconds}}},
+          {"stages", stages},
+          {"warnings", r.warnings},
+          {"seconds", r.seconds},
+          {"cpu_seconds", cpu},
+          {"peak_memory_mb", peak_memory_mb()}};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -277,7 +352,8 @@ int main(int argc, char** argv) {
        with_cg = true, with_cholmod = true;
   std::string sweep_model;
   VolumeCodomain sweep_codomain = VolumeCodomain::Ball;
-  std::vector<std::string> only;
+  std::vector<std::string> only, preserving;
+  bool global_untangle = true;
   std::vector<int> scaling = {8, 12, 16, 20, 24, 28, 32, 35};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -295,6 +371,8 @@ int main(int argc, char** argv) {
       }
       sweep_codomain = parse_volume_codomain(c);
     }
+    else if (a == "--preserving" && i + 1 < argc) preserving = parse_names(argv[++i]);
+    else if (a == "--no-global-untangle") global_untangle = false;
     else if (a == "--only-sphere") only_sphere = true;
     else if (a == "--fast") fast = true;
     else if (a == "--no-generated") generated = false;
@@ -320,6 +398,22 @@ int main(int argc, char** argv) {
       std::cerr << "omega sweep on " << sweep_model << '\n';
       out["omega_sweep"] =
           omega_sweep(sweep_model, model_mesh(sweep_model, dir, quick), sweep_codomain);
+    } catch (const std::exception& e) {
+      return fail(e);
+    }
+    std::cout << out.dump(2) << '\n';
+    return 0;
+  }
+  if (!preserving.empty()) {
+    json rows = json::array();
+    try {
+      for (const std::string& name : preserving) {
+        const bool file = name.size() > 5 && name.ends_with(".mesh");
+        rows.push_back(preserving_entry(name, file ? read_tet_mesh(name)
+                                                   : model_mesh(name, dir, quick),
+                                        global_untangle));
+        out["volume_preserving"] = rows;
+      }
     } catch (const std::exception& e) {
       return fail(e);
     }

@@ -54,6 +54,8 @@ struct VolumeArgs {
   bool no_inversion_guard = false;
   bool no_repair = false;
   bool untangle_fixed_boundary = false, untangle_current_reference = false;
+  bool no_global_untangle = false;
+  double global_untangle_theta = VolumePreservingOptions{}.global_untangle_options.theta;
   double trim_fraction = 0.003;
 };
 
@@ -163,6 +165,17 @@ nlohmann::json volume_preserving_json(const VolumePreservingResult& p,
           {"inverted_boundary_before_repair", p.inverted_boundary_before_repair},
           {"inverted_boundary_tets", p.inverted_boundary_tets},
           {"boundary_slide_moves", p.boundary_slide_moves},
+          {"global_untangle",
+           {{"enabled", p.global_untangle.outer_iterations > 0},
+            {"inverted_before", p.global_untangle.inverted_before},
+            {"inverted_after", p.global_untangle.inverted_after},
+            {"order_inverted_after", p.global_untangle.order_inverted_after},
+            {"min_det_after", p.global_untangle.min_det_after},
+            {"epsilon", p.global_untangle.epsilon},
+            {"outer_iterations", p.global_untangle.outer_iterations},
+            {"lbfgs_iterations", p.global_untangle.lbfgs_iterations},
+            {"evaluations", p.global_untangle.evaluations},
+            {"seconds", p.global_untangle_seconds}}},
           {"untangle_passes", p.untangle_passes},
           {"untangle_free_vertices", p.untangle_free_vertices},
           {"untangle_sliding_vertices", p.untangle_sliding_vertices},
@@ -272,6 +285,12 @@ CommandAction make_volume(CLI::App& app, const GlobalOptions& global) {
                 "volume-preserving: in the barrier repair, a tet already positive is its own "
                 "reference (default: every tet's reference is the input tet scaled to its "
                 "wanted volume)");
+  cmd->add_flag("--no-global-untangle", a->no_global_untangle,
+                "volume-preserving: skip the whole-mesh foldover-free stage after the OT (the "
+                "local repair passes alone)");
+  cmd->add_option("--global-untangle-theta", a->global_untangle_theta,
+                  "volume-preserving: weight of volume against shape in the whole-mesh stage")
+      ->check(CLI::Range(0.0, 1.0));
   cmd->add_flag("--keep-boundary-centroids", a->keep_boundary_centroids,
                 "volume-preserving: leave boundary vertices at their cell centroids instead of "
                 "projecting them onto the sphere");
@@ -356,6 +375,8 @@ CommandAction make_volume(CLI::App& app, const GlobalOptions& global) {
       po.boundary_on_sphere = !a->keep_boundary_centroids;
       po.untangle_slide_boundary = !a->untangle_fixed_boundary;
       po.untangle_current_reference = a->untangle_current_reference;
+      po.global_untangle = !a->no_global_untangle;
+      po.global_untangle_options.theta = a->global_untangle_theta;
       if (!a->importance.empty()) po.tet_importance = read_tet_importance_file(a->importance, mesh);
       pr = volume_preserving_map(mesh, boundary, po);
       if (!a->morph_to.empty()) {

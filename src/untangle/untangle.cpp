@@ -466,7 +466,7 @@ class Untangler {
           const Mat K = cofactor(J);
           const double c1 = chi(eps, det);
           const double c3 = chi_deriv(eps, det);
-          const double c2 = D == 2 ? c1 : std::pow(c1, 2.0 / 3.0);
+          const double c2 = D == 2 ? c1 : [c1] { const double r = std::cbrt(c1); return r * r; }();
           const double f = J.squaredNorm() / c2;
           const double gg = (1.0 + det * det) / c1;
           det_[a] = det;
@@ -656,7 +656,16 @@ class Untangler {
         Y.push_back(std::move(y));
         rho.push_back(1.0 / sy);
       }
-      if (E_old - E <= options_.stage_tolerance * std::abs(E)) { ++iter; break; }
+      // Unless stop_stage_while_folded: not on a stage's first step (its length is a guess: a
+      // short one lowers E little), nor while an element is folded (on a large mesh the few
+      // folded elements weigh little in E; a stage stopped on E's relative decrease would
+      // leave them as they are).
+      const bool may_stop =
+          options_.stop_stage_while_folded || (iter > 0 && active_min_det_cached() > 0);
+      if (may_stop && E_old - E <= options_.stage_tolerance * std::abs(E)) {
+        ++iter;
+        break;
+      }
     }
     return iter;
   }

@@ -897,20 +897,44 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
       R.stages.push_back({name, la, sd, w.inverted(), 0, 0, elapsed_seconds(ts)});
     };
     R.inverted_boundary_before_repair = inverted_boundary_tets(w.X, T, w.boundary);
+    double total = 0;
+    for (Index t = 0; t < m; ++t) total += signed_volume(w.X, T, t);
+    const VectorXd target = q * (total > 0 ? total : kBallVolume);
+    const Points3& shape = options.untangle_input_shape ? mesh.V : R.harmonic_image;
+    // 5. whole-mesh foldover-free stage: every vertex free, the boundary sliding on S²
+    if (options.global_untangle) {
+      const auto ts = Clock::now();
+      const InteriorUntangle iu = untangle_interior(w, shape, target, -1, true, false,
+                                                    options.global_untangle_options);
+      R.global_untangle = iu.result;
+      stage("untangle whole mesh", ts);
+      UntangleOptions region = options.global_untangle_options;
+      region.max_outer_iterations = options.global_untangle_region_outer;
+      for (int rings : options.global_untangle_rings) {
+        if (w.inverted() == 0) break;
+        const auto tr = Clock::now();
+        const InteriorUntangle ir = untangle_interior(w, shape, target, std::max(rings, 0),
+                                                      true, false, region);
+        R.global_untangle.lbfgs_iterations += ir.result.lbfgs_iterations;
+        R.global_untangle.outer_iterations += ir.result.outer_iterations;
+        R.global_untangle.evaluations += ir.result.evaluations;
+        ++R.global_untangle_region_runs;
+        stage("untangle whole-mesh energy, " + std::to_string(rings) + " rings", tr);
+      }
+      R.global_untangle.inverted_after = w.inverted();
+      R.global_untangle_seconds = elapsed_seconds(ts);
+    }
     // 5a. kernel moves of single vertices (boundary ones on S²), which repair most
-    {
+    if (options.local_repair && w.inverted() > 0) {
       const auto ts = Clock::now();
       const RepairStats rs = untangle(w, options.untangle_rounds, options.untangle_max_rings);
       R.untangle_moves += rs.moves;
       R.untangle_rings = std::max(R.untangle_rings, rs.rings);
       stage("untangle local moves", ts);
     }
-    double total = 0;
-    for (Index t = 0; t < m; ++t) total += signed_volume(w.X, T, t);
-    const VectorXd target = q * (total > 0 ? total : kBallVolume);
-    const Points3& shape = options.untangle_input_shape ? mesh.V : R.harmonic_image;
     bool interior_helped = true;
-    for (int round = 0; round < kRepairRounds && w.inverted() > 0; ++round) {
+    for (int round = 0; options.local_repair && round < kRepairRounds && w.inverted() > 0;
+         ++round) {
       const Index round_start = w.inverted();
       // 5b. tets with all four vertices on S²: boundary vertices moved on S² against the
       // constraints among boundary vertices only, the interior left to 5c

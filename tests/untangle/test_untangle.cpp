@@ -558,6 +558,76 @@ TEST(Untangle, BoundarySlidingOnTheSphereUnfoldsABall) {
     if (sliding.on[v] == 0) EXPECT_NEAR(m.V.row(v).norm(), 1.0, 1e-12) << "vertex " << v;
 }
 
+// Mean |log(v_t / τ_t)| of X against the reference volumes τ_t = det R_t / 6, recomputed.
+double mean_log_volume_error(const Points3& X, const Tetrahedra& T,
+                             const std::vector<Eigen::Matrix3d>& R) {
+  double s = 0;
+  for (Index t = 0; t < T.rows(); ++t) s += std::abs(std::log(signed_volume6(X, T, t) / R[t].determinant()));
+  return s / static_cast<double>(T.rows());
+}
+
+// The whole-ball stage of the volume-preserving map: references of prescribed volumes (here
+// graded along x by a factor 3 across the ball, shapes those of the input), the boundary
+// sliding on the sphere from a start whose cap is bunched at the pole. θ weighted toward
+// volume ends fold-free with the volumes close to their targets, far closer than the
+// untangling default θ = 1/128.
+TEST(Untangle, VolumeWeightedThetaMatchesTargetVolumesWhileSliding) {
+  TetBallOptions o;
+  o.half_cells = 3;
+  const TetMesh ball = make_tet_ball(o);
+  const Index n = ball.V.rows(), m = ball.T.rows();
+  // target volumes ∝ input volume × (1 + x̄) (x̄ the tet centroid's x), Σ = the input's
+  std::vector<double> target(m);
+  double sum_in = 0, sum_t = 0;
+  for (Index t = 0; t < m; ++t) {
+    double cx = 0;
+    for (int k = 0; k < 4; ++k) cx += ball.V(ball.T(t, k), 0) / 4;
+    const double v = signed_volume6(ball.V, ball.T, t) / 6;
+    ASSERT_GT(v, 0);
+    target[t] = v * (2 + cx);
+    sum_in += v, sum_t += target[t];
+  }
+  for (double& v : target) v *= sum_in / sum_t;
+  const auto R = scaled_reference_tetrahedra(ball.V, ball.T, target);
+  Points3 start = ball.V;
+  SlidingConstraints sliding;
+  sliding.on.assign(n, -1);
+  sliding.center = {Vector3d::Zero()};
+  sliding.radius = {1.0};
+  for (Index v = 0; v < n; ++v) {
+    const Vector3d p = ball.V.row(v);
+    if (p.norm() < 1 - 1e-9) continue;
+    sliding.on[v] = 0;
+    if (p.z() > 0) {
+      const double phi = std::acos(std::clamp(p.z(), -1.0, 1.0)), lon = std::atan2(p.y(), p.x());
+      const double q = 0.4 * phi;
+      start.row(v) = Eigen::RowVector3d(std::sin(q) * std::cos(lon), std::sin(q) * std::sin(lon),
+                                        std::cos(q));
+    }
+  }
+  ASSERT_GT(count_nonpositive(start, ball.T), 5);
+  const std::vector<char> fixed(n, 0);
+  double error[2];
+  for (int k = 0; k < 2; ++k) {
+    UntangleOptions uo;
+    uo.theta = k == 0 ? 1.0 / 128 : 0.99;
+    uo.max_outer_iterations = 100;
+    uo.lbfgs_iterations = 300;
+    Points3 X = start;
+    const UntangleResult r = untangle_tetrahedra(X, ball.T, R, fixed, {}, uo, sliding);
+    EXPECT_EQ(r.inverted_after, 0) << "theta " << uo.theta;
+    EXPECT_EQ(r.order_inverted_after, 0);
+    ASSERT_EQ(count_nonpositive(X, ball.T), 0);
+    for (Index v = 0; v < n; ++v)
+      if (sliding.on[v] == 0) EXPECT_NEAR(X.row(v).norm(), 1.0, 1e-12);
+    error[k] = mean_log_volume_error(X, ball.T, R);
+  }
+  // the start: the input volumes against the graded targets
+  const double input_error = mean_log_volume_error(ball.V, ball.T, R);
+  EXPECT_LT(error[1], 0.5 * error[0]) << "theta 1/128: " << error[0];
+  EXPECT_LT(error[1], 0.5 * input_error);
+}
+
 TEST(Untangle, InvalidSlidingThrows) {
   Planar p = planar_grid(3);
   const auto R = own_reference(p.X, p.F);

@@ -80,6 +80,7 @@ TEST(VolumePreservingRepair, BarrierAloneWithSlidingBoundary) {
   VolumePreservingOptions o;
   o.tet_importance = tet_importance_from_region(mesh.num_tets(), region, kFactor);
   o.mass_corrections = 3;
+  o.global_untangle = false;
   o.untangle_rounds = 0;
   o.polish_sweeps = 0;
   std::vector<Index> bnd;
@@ -94,6 +95,48 @@ TEST(VolumePreservingRepair, BarrierAloneWithSlidingBoundary) {
     for (Index b : bnd) EXPECT_NEAR(r.image.row(b).norm(), 1.0, 1e-12);
     for (Index i = 0; i < r.image.rows(); ++i) EXPECT_LE(r.image.row(i).norm(), 1.0 + 1e-12);
   }
+}
+
+/// logV recomputed: mean over the tets of |log((v_t / Σv) / q_t)|, q_t = k_t V_t / Σ k V the
+/// wanted shares of the input volumes V_t with importance k_t.
+double recomputed_log_volume(const TetMesh& mesh, const VectorXd& importance, const Points3& X) {
+  const VectorXd v0 = tet_volumes(mesh.V, mesh.T), v1 = tet_volumes(X, mesh.T);
+  const VectorXd w = v0.cwiseProduct(importance);
+  double s = 0;
+  for (Index t = 0; t < mesh.num_tets(); ++t)
+    s += std::abs(std::log((v1[t] / v1.sum()) / (w[t] / w.sum())));
+  return s / static_cast<double>(mesh.num_tets());
+}
+
+// The whole-mesh stage alone (local passes and polish off): the foldover-free minimization
+// over every vertex, boundary sliding on S², references scaled to the wanted volumes, leaves
+// no inverted tet where the OT map had some, and its volumes are closer to the wanted shares
+// than the OT map's (both recounted from the positions).
+TEST(VolumePreservingRepair, WholeMeshStageAloneLeavesNoInvertedTet) {
+  const TetMesh mesh = make_tet_ball({4, 1.0});
+  const std::vector<Index> region =
+      tets_in_sphere(mesh.V, mesh.T, Vector3d(kRegionX, 0, 0), kRegionR);
+  VolumePreservingOptions o;
+  o.tet_importance = tet_importance_from_region(mesh.num_tets(), region, kFactor);
+  o.mass_corrections = 3;
+  o.local_repair = false;
+  o.polish_sweeps = 0;
+  const VolumePreservingResult r = volume_preserving_map(mesh, o);
+  ASSERT_GT(recount_inverted(mesh.V, mesh.T, r.image_ot), 0);
+  EXPECT_EQ(recount_inverted(mesh.V, mesh.T, r.image), 0);
+  EXPECT_EQ(r.inverted_tets, 0);
+  EXPECT_EQ(r.global_untangle.inverted_after, 0);
+  EXPECT_EQ(r.global_untangle.order_inverted_after, 0);
+  EXPECT_EQ(r.untangle_moves, 0);  // the local passes did not run
+  EXPECT_EQ(r.untangle_passes, 0);
+  std::vector<Index> bnd;
+  (void)boundary_surface(mesh, &bnd);
+  for (Index b : bnd) EXPECT_NEAR(r.image.row(b).norm(), 1.0, 1e-12);
+  for (Index i = 0; i < r.image.rows(); ++i) EXPECT_LE(r.image.row(i).norm(), 1.0 + 1e-12);
+  const double log_ot = recomputed_log_volume(mesh, o.tet_importance, r.image_ot);
+  const double log_final = recomputed_log_volume(mesh, o.tet_importance, r.image);
+  EXPECT_NEAR(log_final, r.log_volume_final, 1e-9);
+  EXPECT_LT(log_final, log_ot);
 }
 
 #ifdef BRENIER_EXE

@@ -46,6 +46,11 @@ struct UntangleOptions {
   /// code's L-BFGS stops on the same relative decrease).
   double gradient_tolerance = 1e-8;
   double stage_tolerance = 1e-6;
+  /// false: the relative-decrease test applies only while no element is folded, and not on a
+  /// stage's first step: on a large mesh a few folded elements weigh too little in E_ε for
+  /// that test to see them, and stages of one or two steps leave them folded while ε
+  /// shrinks (the whole-mesh stage of volume_preserving.h sets it).
+  bool stop_stage_while_folded = true;
   /// The outer loop stops once no element has det J ≤ 0 and the last stage lowered E by less
   /// than this fraction.
   double energy_tolerance = 1e-5;

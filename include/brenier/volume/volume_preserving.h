@@ -22,7 +22,11 @@
 //     correction solve may take as many Newton iterations as the first solve took (at least
 //     10) and no mass continuation (at most 12 step halvings), else it stops (a warning says
 //     so) and the corrections end there;
-//  5. repair of inverted tets (signed image volume ≤ 0), in passes:
+//  5. repair of inverted tets (signed image volume ≤ 0). First the whole-mesh stage
+//     (`global_untangle`): the foldover-free energy of Garanzha et al. 2021 over every vertex
+//     (boundary sliding on S²), references the input tets scaled to their wanted volumes,
+//     θ = 0.99 toward volume, then the same energy on rings around what is still folded; it
+//     lowers logV as well (hand: 0.52 → 0.15 before the polish). What it leaves goes to passes:
 //     a. kernel moves: rounds over the vertices of inverted tets (after `untangle_rounds`
 //        rounds grown by one ring of neighbours, up to `untangle_max_rings`), each vertex
 //        moved with its neighbours fixed: a star with inverted tets to the maximizer of the
@@ -134,6 +138,31 @@ struct VolumePreservingOptions {
     return u;
   }();
   bool untangle_input_shape = true;
+  /// Whole-mesh stage (step 5, before the local passes): every vertex of the OT map moved by
+  /// the foldover-free method (untangle/untangle.h), boundary vertices sliding on S² with the
+  /// order elements that keep the boundary unfolded, the reference of each tet its input shape
+  /// (or harmonic image, as `untangle_input_shape`) scaled to its wanted volume q_t·(image
+  /// volume), θ weighted toward volume: the limit minimizer is fold-free and matches volumes
+  /// at once. Run when the OT map has inverted tets, for at most the ε-updates of
+  /// `global_untangle_options` (the whole mesh: each L-BFGS step costs an evaluation of every
+  /// tet); what is still folded then is minimized further on the vertices within
+  /// `global_untangle_rings` rings of the inverted tets (the rest fixed, the same energy),
+  /// each run with up to `global_untangle_region_outer` ε-updates. Each run is kept if it
+  /// leaves fewer inverted tets. Off: the local passes alone (as before).
+  bool global_untangle = true;
+  UntangleOptions global_untangle_options = [] {
+    UntangleOptions u;
+    u.theta = 0.99;
+    u.max_outer_iterations = 10;
+    u.lbfgs_iterations = 300;
+    u.stop_stage_while_folded = false;
+    return u;
+  }();
+  std::vector<int> global_untangle_rings = {6, 12};
+  int global_untangle_region_outer = 100;
+  /// Local repair passes (steps 5a–d) after the whole-mesh stage (false: skipped; whatever is
+  /// still inverted is reported).
+  bool local_repair = true;
   /// Repair, step 5c: the boundary vertices of the untangled region slide on S² (false: they
   /// stay fixed, which cannot repair a tet whose boundary face is folded on the sphere).
   bool untangle_slide_boundary = true;
@@ -211,6 +240,12 @@ struct VolumePreservingResult {
   Index untangle_free_vertices = 0;  ///< free vertices of the last of them
   Index untangle_sliding_vertices = 0;  ///< of those, boundary vertices sliding on S²
   long untangle_lbfgs_iterations = 0;
+  /// The whole-mesh stage (`global_untangle`; default-constructed when it did not run): the
+  /// whole-mesh run's figures, with the region runs' iterations and evaluations added and
+  /// inverted_after the image's inverted tets after them all.
+  UntangleResult global_untangle;
+  int global_untangle_region_runs = 0;
+  double global_untangle_seconds = 0;
   long untangle_moves = 0;           ///< kernel moves of steps 5a and 5d
   int untangle_rings = 0;            ///< rings the set of those moves was grown by
   long polish_moves = 0;
