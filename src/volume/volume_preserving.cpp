@@ -58,6 +58,9 @@ struct Work {
   std::vector<std::vector<std::pair<Index, int>>> vtets;  // (tet, slot) around each vertex
   std::vector<std::vector<Index>> nbrs;
   std::vector<char> boundary;
+  /// Per boundary vertex v, the other two corners (u, w) of each boundary face (v, u, w), in
+  /// the face's outward order: the face keeps its orientation on S² while det[v, u, w] > 0.
+  std::vector<std::vector<std::array<Index, 2>>> fan;
 
   void star(Index v, std::vector<StarTet>& out) const {
     out.clear();
@@ -307,6 +310,42 @@ Index inverted_boundary_tets(const Points3& X, const Tetrahedra& T,
   return k;
 }
 
+/// The faces of T used by one tet only, as (tet, slot of the vertex opposite), sorted by
+/// their vertex triples; with kOthers[slot] they are oriented outward.
+std::vector<std::pair<Index, int>> single_faces(const Tetrahedra& T) {
+  std::vector<std::pair<std::array<Index, 3>, std::pair<Index, int>>> faces;
+  faces.reserve(static_cast<std::size_t>(4 * T.rows()));
+  for (Index t = 0; t < T.rows(); ++t)
+    for (int k = 0; k < 4; ++k) {
+      std::array<Index, 3> f{T(t, kOthers[k][0]), T(t, kOthers[k][1]), T(t, kOthers[k][2])};
+      std::sort(f.begin(), f.end());
+      faces.push_back({f, {t, k}});
+    }
+  std::sort(faces.begin(), faces.end());
+  std::vector<std::pair<Index, int>> out;
+  for (std::size_t i = 0; i < faces.size();) {
+    std::size_t j = i;
+    while (j < faces.size() && faces[j].first == faces[i].first) ++j;
+    if (j == i + 1) out.push_back(faces[i].second);
+    i = j;
+  }
+  return out;
+}
+
+/// Boundary faces folded over on S²: det[a, b, c] ≤ 0 for the outward face (a, b, c). A map
+/// with every tet positive can still fold its boundary over itself along the sphere (an
+/// interior vertex in the thin cap between a flipped face's plane and S²); such a map is not
+/// injective, so these are counted and never created by the polish.
+Index folded_boundary_faces(const Points3& X, const Tetrahedra& T) {
+  Index k = 0;
+  for (const auto& [t, s] : single_faces(T)) {
+    const Vector3d a = X.row(T(t, kOthers[s][0])), b = X.row(T(t, kOthers[s][1]));
+    const Vector3d c = X.row(T(t, kOthers[s][2]));
+    if (!(a.dot(b.cross(c)) > 0)) ++k;
+  }
+  return k;
+}
+
 /// Boundary pass of the repair, for inverted tets with all four vertices on S²: such a tet
 /// keeps its sign whatever the interior does (with vertices on S² it is positive iff its
 /// fourth vertex lies outside the spherical circumcircle of a boundary face, a Delaunay-like
@@ -318,28 +357,14 @@ Index inverted_boundary_tets(const Points3& X, const Tetrahedra& T,
 RepairStats slide_boundary(Work& w, int rounds, int max_rings) {
   const Tetrahedra& T = *w.T;
   const Index n = w.X.rows(), m = T.rows();
-  // Boundary faces: (tet, slot of the vertex opposite), found as faces used by one tet.
-  std::vector<std::pair<std::array<Index, 3>, std::pair<Index, int>>> faces;
-  faces.reserve(static_cast<std::size_t>(m));
-  for (Index t = 0; t < m; ++t)
-    for (int k = 0; k < 4; ++k) {
-      std::array<Index, 3> f{T(t, kOthers[k][0]), T(t, kOthers[k][1]), T(t, kOthers[k][2])};
-      if (!w.boundary[f[0]] || !w.boundary[f[1]] || !w.boundary[f[2]]) continue;
-      std::sort(f.begin(), f.end());
-      faces.push_back({f, {t, k}});
-    }
-  std::sort(faces.begin(), faces.end());
   std::vector<std::array<Index, 4>> ext;
-  for (std::size_t i = 0; i < faces.size();) {
-    std::size_t j = i;
-    while (j < faces.size() && faces[j].first == faces[i].first) ++j;
-    if (j == i + 1) {
-      const auto [t, k] = faces[i].second;
-      std::array<Index, 4> c{T(t, 0), T(t, 1), T(t, 2), T(t, 3)};
-      c[k] = n;  // the origin
-      ext.push_back(c);
-    }
-    i = j;
+  for (const auto& [t, k] : single_faces(T)) {
+    if (!w.boundary[T(t, kOthers[k][0])] || !w.boundary[T(t, kOthers[k][1])] ||
+        !w.boundary[T(t, kOthers[k][2])])
+      continue;
+    std::array<Index, 4> c{T(t, 0), T(t, 1), T(t, 2), T(t, 3)};
+    c[k] = n;  // the origin
+    ext.push_back(c);
   }
   for (Index t = 0; t < m; ++t)
     if (w.boundary[T(t, 0)] && w.boundary[T(t, 1)] && w.boundary[T(t, 2)] && w.boundary[T(t, 3)])
@@ -524,8 +549,15 @@ PolishStats polish(Work& w, const VectorXd& target, int sweeps, double tolerance
       for (const StarTet& s : S)
         if (!(s.a.dot(x - s.anchor) > 0)) ok = false;
       if (!ok) continue;  // inverted star: left as reported
+      // Boundary faces around v that are unfolded on S² stay so (folded ones are left).
+      std::vector<std::array<Index, 2>> keep;
+      if (on_boundary)
+        for (const auto& [a, b] : w.fan[v])
+          if (x.dot(Vector3d(w.X.row(a)).cross(Vector3d(w.X.row(b)))) > 0) keep.push_back({a, b});
       auto energy = [&](const Vector3d& p) {
         if (!on_boundary && !(p.norm() < 1)) return kInf;
+        for (const auto& [a, b] : keep)
+          if (!(p.dot(Vector3d(w.X.row(a)).cross(Vector3d(w.X.row(b)))) > 0)) return kInf;
         double e = 0;
         for (const StarTet& s : S) {
           const double vol = s.a.dot(p - s.anchor);
@@ -766,6 +798,10 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
   }
   w.boundary.assign(n, 0);
   for (Index v : boundary.vertices) w.boundary[v] = 1;
+  w.fan.assign(n, {});
+  for (const auto& [t, k] : single_faces(T))
+    for (int r = 0; r < 3; ++r)
+      w.fan[T(t, kOthers[k][r])].push_back({T(t, kOthers[k][(r + 1) % 3]), T(t, kOthers[k][(r + 2) % 3])});
 
   // 2. masses
   VectorXd nu0 = VectorXd::Zero(n);
@@ -1020,6 +1056,7 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
   if (!groups.empty()) R.importance_shares = group_shares(R.image, T, q, groups);
   R.inverted_tets = w.inverted();
   R.inverted_boundary_tets = inverted_boundary_tets(R.image, T, w.boundary);
+  R.folded_boundary_faces = folded_boundary_faces(R.image, T);
   R.log_volume_final = log_volume_deviation(R.image, T, q, &R.log_volume_final_sd);
   R.image_volume = 0;
   for (Index t = 0; t < m; ++t) R.image_volume += signed_volume(R.image, T, t);
@@ -1028,6 +1065,10 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
                          " inverted tets remain after the repair (signed volume <= 0; " +
                          std::to_string(R.inverted_boundary_tets) +
                          " of them with all four vertices on the sphere)");
+  if (R.folded_boundary_faces > 0)
+    R.warnings.push_back(std::to_string(R.folded_boundary_faces) +
+                         " boundary faces are folded over on the sphere (the boundary overlaps "
+                         "itself there)");
   R.seconds = elapsed_seconds(t0);
   return R;
 }

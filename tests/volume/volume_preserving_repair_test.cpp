@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <array>
 #include <fstream>
+#include <map>
+#include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 #include <numbers>
 
@@ -25,6 +28,33 @@ constexpr double kBall = 4.0 / 3.0 * std::numbers::pi;
 // crowded targets push the centroids of the vertices around it across each other: with three
 // mass corrections the kept OT map (lowest logV) inverts tets (with one, or none, it does not).
 constexpr double kRegionX = 0.55, kRegionR = 0.35, kFactor = 16;
+
+/// Boundary faces of X folded over on the sphere (det[a, b, c] ≤ 0 for the face's outward
+/// order in the source V), counted from scratch.
+Index recount_folded_boundary_faces(const Points3& V, const Tetrahedra& T, const Points3& X) {
+  std::map<std::array<Index, 3>, std::pair<std::array<Index, 3>, int>> faces;
+  for (Index t = 0; t < T.rows(); ++t)
+    for (int k = 0; k < 4; ++k) {
+      std::array<Index, 3> f;
+      for (int j = 0, r = 0; j < 4; ++j)
+        if (j != k) f[r++] = T(t, j);
+      // Outward order in V: the opposite vertex lies on the negative side.
+      const Vector3d a = V.row(f[0]), b = V.row(f[1]), c = V.row(f[2]), d = V.row(T(t, k));
+      if ((b - a).cross(c - a).dot(d - a) > 0) std::swap(f[1], f[2]);
+      std::array<Index, 3> key = f;
+      std::sort(key.begin(), key.end());
+      auto& e = faces[key];
+      e.first = f;
+      ++e.second;
+    }
+  Index k = 0;
+  for (const auto& [key, e] : faces) {
+    if (e.second != 1) continue;
+    const Vector3d a = X.row(e.first[0]), b = X.row(e.first[1]), c = X.row(e.first[2]);
+    if (!(a.dot(b.cross(c)) > 0)) ++k;
+  }
+  return k;
+}
 
 /// Inverted tets of X (T positively oriented against the source V), counted from scratch.
 Index recount_inverted(const Points3& V, const Tetrahedra& T, const Points3& X) {
@@ -52,6 +82,9 @@ TEST(VolumePreservingRepair, OtInversionsRepairedWithBoundaryOnTheSphere) {
   EXPECT_EQ(recount_inverted(mesh.V, mesh.T, r.image), 0);
   EXPECT_EQ(r.inverted_tets, 0);
   EXPECT_EQ(r.inverted_boundary_tets, 0);
+  // Injective on the boundary too: no boundary face folded over along the sphere.
+  EXPECT_EQ(recount_folded_boundary_faces(mesh.V, mesh.T, r.image), 0);
+  EXPECT_EQ(r.folded_boundary_faces, 0);
   std::vector<Index> bnd;
   (void)boundary_surface(mesh, &bnd);
   for (Index b : bnd) EXPECT_NEAR(r.image.row(b).norm(), 1.0, 1e-12);
@@ -127,6 +160,7 @@ TEST(VolumePreservingRepair, WholeMeshStageAloneLeavesNoInvertedTet) {
   EXPECT_EQ(r.inverted_tets, 0);
   EXPECT_EQ(r.global_untangle.inverted_after, 0);
   EXPECT_EQ(r.global_untangle.order_inverted_after, 0);
+  EXPECT_EQ(recount_folded_boundary_faces(mesh.V, mesh.T, r.image), 0);
   EXPECT_EQ(r.untangle_moves, 0);  // the local passes did not run
   EXPECT_EQ(r.untangle_passes, 0);
   std::vector<Index> bnd;

@@ -235,6 +235,10 @@ struct VolumePreservingResult {
   Index inverted_tets = 0;           ///< of `image`
   Index inverted_boundary_before_repair = 0;  ///< of those, tets with all 4 vertices on S²
   Index inverted_boundary_tets = 0;  ///< of inverted_tets, tets with all 4 vertices on S²
+  /// Boundary faces of `image` folded over on S² (det[a, b, c] ≤ 0 for the outward face):
+  /// > 0 means the boundary overlaps itself along the sphere although every tet may be
+  /// positive (not injective); a warning says so. The polish never creates one.
+  Index folded_boundary_faces = 0;
   long boundary_slide_moves = 0;     ///< kernel moves of boundary vertices (step 5b)
   int untangle_passes = 0;           ///< interior untangler runs (step 5c)
   Index untangle_free_vertices = 0;  ///< free vertices of the last of them
