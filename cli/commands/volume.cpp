@@ -202,8 +202,9 @@ nlohmann::json volume_preserving_json(const VolumePreservingResult& p,
 CommandAction make_volume(CLI::App& app, const GlobalOptions& global) {
   auto a = std::make_shared<VolumeArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "volume", "Volumetric harmonic or as-conformal-as-possible (ACAP) map of a tet mesh onto "
-                "the ball, the cube or a polycube (Paille & Poulin 2012)");
+      "volume", "Volumetric map of a tet mesh: harmonic or as-conformal-as-possible (ACAP, "
+                "Paille & Poulin 2012) onto the ball, the cube or a polycube; volume-preserving "
+                "(3D optimal transport, fold-free repair) onto the ball");
   cmd->add_option("IN", a->input,
                   "Tet mesh (.mesh .node/.ele .vtk .msh) or closed surface (tetrahedralized "
                   "first with the tetgen program)")
