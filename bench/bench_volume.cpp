@@ -41,6 +41,7 @@
 #include "brenier/volume/boundary_map.h"
 #include "brenier/volume/tetrahedralize.h"
 #include "brenier/volume/volume_preserving.h"
+#include "brenier/volume/volume_preserving_report.h"
 #include "brenier/volume/volumetric_map.h"
 #include "bench_support.h"
 
@@ -288,20 +289,11 @@ json preserving_entry(const std::string& name, const TetMesh& m, bool global_unt
   const double cpu = bench::cpu_now() - c0;
   const VolumeMapMetrics qh = volume_map_metrics(m.V, r.tets, r.harmonic_image);
   const VolumeMapMetrics qf = volume_map_metrics(m.V, r.tets, r.image);
-  json stages = json::array();
-  for (const VolumePreservingStage& st : r.stages)
-    stages.push_back({{"name", st.name},
-                      {"log_volume_mean", st.log_volume_mean},
-                      {"log_volume_sd", st.log_volume_sd},
-                      {"inverted_tets", st.inverted_tets},
-                      {"ot_max_relative_error", st.ot_max_relative_error},
-                      {"ot_iterations", st.ot_iterations},
-                      {"seconds", st.seconds}});
-  const UntangleResult& g = r.global_untangle;
   return {{"model", name},
           {"vertices", m.num_vertices()},
           {"tets", m.num_tets()},
           {"boundary", boundary_json(r.boundary)},
+          {"global_untangle_enabled", global_untangle},
           {"harmonic",
            {{"log_volume_mean", r.log_volume_harmonic},
             {"log_volume_sd", r.log_volume_harmonic_sd},
@@ -309,36 +301,14 @@ json preserving_entry(const std::string& name, const TetMesh& m, bool global_unt
             {"e_angle", qh.e_angle},
             {"e_volume", qh.e_volume},
             {"seconds", r.harmonic_seconds}}},
-          {"ot",
-           {{"max_relative_error", r.ot_max_relative_error},
-            {"rms_relative_error", r.ot_rms_relative_error},
-            {"iterations", r.ot_iterations},
-            {"solves", r.ot_solves},
-            {"continuation_stages", r.ot_continuation_stages},
-            {"relaxed_target_sweeps", r.relaxed_target_sweeps},
-            {"start", r.ot_start},
-            {"log_volume_mean", r.log_volume_ot},
-            {"log_volume_sd", r.log_volume_ot_sd},
-            {"inverted_tets", r.inverted_before_repair},
-            {"seconds", r.ot_seconds}}},
-          {"global_untangle",
-           {{"enabled", global_untangle},
-            {"inverted_after", g.inverted_after},
-            {"order_inverted_after", g.order_inverted_after},
-            {"outer_iterations", g.outer_iterations},
-            {"lbfgs_iterations", g.lbfgs_iterations},
-            {"evaluations", g.evaluations},
-            {"seconds", r.global_untangle_seconds}}},
           {"volume_preserving",
            {{"log_volume_mean", r.log_volume_final},
             {"log_volume_sd", r.log_volume_final_sd},
             {"inverted_tets", qf.inverted_tets},
+            {"folded_boundary_faces", r.folded_boundary_faces},
             {"e_angle", qf.e_angle},
-            {"e_volume", qf.e_volume},
-            {"repair_seconds", r.repair_seconds},
-            {"polish_seconds", r.polish_seconds}}},
-          {"stages", stages},
-          {"warnings", r.warnings},
+            {"e_volume", qf.e_volume}}},
+          {"report", volume_preserving_report_json(r)},
           {"seconds", r.seconds},
           {"cpu_seconds", cpu},
           {"peak_memory_mb", peak_memory_mb()}};

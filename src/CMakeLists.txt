@@ -11,7 +11,7 @@ brenier_add_module(ot        DEPS brenier_solve brenier_geometry PRIVATE_DEPS CG
 brenier_add_module(conformal DEPS brenier_solve brenier_geometry brenier_metrics nlohmann_json::nlohmann_json PRIVATE_DEPS TBB::tbb)
 brenier_add_module(untangle DEPS brenier_core PRIVATE_DEPS TBB::tbb)
 brenier_add_module(param DEPS brenier_conformal brenier_ot brenier_untangle brenier_metrics brenier_geometry brenier_mesh)
-brenier_add_module(volume DEPS brenier_conformal brenier_param brenier_solve brenier_geometry brenier_mesh brenier_io brenier_check brenier_ot brenier_render brenier_untangle PRIVATE_DEPS TBB::tbb)
+brenier_add_module(volume DEPS nlohmann_json::nlohmann_json brenier_conformal brenier_param brenier_solve brenier_geometry brenier_mesh brenier_io brenier_check brenier_ot brenier_render brenier_untangle PRIVATE_DEPS TBB::tbb)
 brenier_add_module(render    DEPS brenier_metrics brenier_io PRIVATE_DEPS PNG::PNG)
 
 # brenier::brenier: everything that exists.

@@ -30,6 +30,7 @@
 #include "brenier/volume/tetrahedralize.h"
 #include "brenier/volume/volume_importance.h"
 #include "brenier/volume/volume_preserving.h"
+#include "brenier/volume/volume_preserving_report.h"
 #include "brenier/volume/volumetric_map.h"
 #include "command.h"
 #include "mesh_input.h"
@@ -124,80 +125,6 @@ nlohmann::json solve_json(const SolveFigures& f) {
           {"iterations", f.iterations},     {"relative_residual", f.relative_residual}};
 }
 
-nlohmann::json volume_preserving_json(const VolumePreservingResult& p,
-                                      const std::string& importance_file) {
-  nlohmann::json stages = nlohmann::json::array();
-  for (const VolumePreservingStage& st : p.stages)
-    stages.push_back({{"name", st.name},
-                      {"log_volume_mean", st.log_volume_mean},
-                      {"log_volume_sd", st.log_volume_sd},
-                      {"inverted_tets", st.inverted_tets},
-                      {"ot_max_relative_error", st.ot_max_relative_error},
-                      {"ot_iterations", st.ot_iterations},
-                      {"seconds", st.seconds}});
-  const auto lv = [](double mean, double sd) { return nlohmann::json{{"mean", mean}, {"sd", sd}}; };
-  nlohmann::json shares = nlohmann::json::array();
-  for (const ImportanceGroupShare& g : p.importance_shares)
-    shares.push_back({{"weight_min", g.weight_min},
-                      {"weight_max", g.weight_max},
-                      {"tets", g.tets},
-                      {"wanted_share", g.wanted},
-                      {"achieved_share", g.achieved}});
-  return {{"importance", !importance_file.empty()},
-          {"importance_file", importance_file},
-          {"ot",
-           {{"max_relative_error", p.ot_max_relative_error},
-            {"rms_relative_error", p.ot_rms_relative_error},
-            {"cost", p.ot_cost},
-            {"iterations", p.ot_iterations},
-            {"solves", p.ot_solves},
-            {"kept_solve", p.ot_kept_solve},
-            {"start", p.ot_start},
-            {"relaxed_target_sweeps", p.relaxed_target_sweeps},
-            {"continuation_stages", p.ot_continuation_stages},
-            {"seconds", p.ot_seconds}}},
-          {"log_volume",
-           {{"harmonic", lv(p.log_volume_harmonic, p.log_volume_harmonic_sd)},
-            {"ot", lv(p.log_volume_ot, p.log_volume_ot_sd)},
-            {"final", lv(p.log_volume_final, p.log_volume_final_sd)}}},
-          {"inverted_before_repair", p.inverted_before_repair},
-          {"inverted_tets", p.inverted_tets},
-          {"inverted_boundary_before_repair", p.inverted_boundary_before_repair},
-          {"inverted_boundary_tets", p.inverted_boundary_tets},
-          {"folded_boundary_faces", p.folded_boundary_faces},
-          {"boundary_slide_moves", p.boundary_slide_moves},
-          {"global_untangle",
-           {{"enabled", p.global_untangle.outer_iterations > 0},
-            {"inverted_before", p.global_untangle.inverted_before},
-            {"inverted_after", p.global_untangle.inverted_after},
-            {"order_inverted_after", p.global_untangle.order_inverted_after},
-            {"min_det_after", p.global_untangle.min_det_after},
-            {"epsilon", p.global_untangle.epsilon},
-            {"outer_iterations", p.global_untangle.outer_iterations},
-            {"lbfgs_iterations", p.global_untangle.lbfgs_iterations},
-            {"evaluations", p.global_untangle.evaluations},
-            {"seconds", p.global_untangle_seconds}}},
-          {"untangle_passes", p.untangle_passes},
-          {"untangle_free_vertices", p.untangle_free_vertices},
-          {"untangle_sliding_vertices", p.untangle_sliding_vertices},
-          {"untangle_lbfgs_iterations", p.untangle_lbfgs_iterations},
-          {"untangle_moves", p.untangle_moves},
-          {"untangle_rings", p.untangle_rings},
-          {"polish_moves", p.polish_moves},
-          {"polish_sweeps", p.polish_sweeps},
-          {"share_rounds", p.share_rounds},
-          {"importance_shares", shares},
-          {"image_volume", p.image_volume},
-          {"flipped_source_tets", p.flipped_source_tets},
-          {"stages", stages},
-          {"seconds",
-           {{"harmonic", p.harmonic_seconds},
-            {"ot", p.ot_seconds},
-            {"repair", p.repair_seconds},
-            {"polish", p.polish_seconds},
-            {"total", p.seconds}}},
-          {"warnings", p.warnings}};
-}
 
 CommandAction make_volume(CLI::App& app, const GlobalOptions& global) {
   auto a = std::make_shared<VolumeArgs>();
@@ -522,7 +449,7 @@ CommandAction make_volume(CLI::App& app, const GlobalOptions& global) {
       j["es_iterations"] = r.es_iterations;
       j["seconds"] = {{"harmonic", r.harmonic_seconds}, {"rotations", r.rotation_seconds},
                       {"map", r.seconds}, {"boundary", boundary.seconds}};
-      if (preserving) j["volume_preserving"] = volume_preserving_json(pr, a->importance);
+      if (preserving) j["volume_preserving"] = volume_preserving_report_json(pr, a->importance);
       if (a->morph > 0) j["morph"] = morph_json;
       write_file_atomically(a->report, [&](std::ostream& os) { os << j.dump(2) << '\n'; });
     }

@@ -65,14 +65,21 @@ Index recount_inverted(const Points3& V, const Tetrahedra& T, const Points3& X) 
   return k;
 }
 
+/// Options whose OT map of make_tet_ball({4, 1}) inverts tets: the region magnified kFactor×,
+/// three mass corrections (the region's tets returned in `region`).
+VolumePreservingOptions inverting_options(const TetMesh& mesh, std::vector<Index>* region) {
+  *region = tets_in_sphere(mesh.V, mesh.T, Vector3d(kRegionX, 0, 0), kRegionR);
+  VolumePreservingOptions o;
+  o.tet_importance = tet_importance_from_region(mesh.num_tets(), *region, kFactor);
+  o.mass_corrections = 3;
+  return o;
+}
+
 TEST(VolumePreservingRepair, OtInversionsRepairedWithBoundaryOnTheSphere) {
   const TetMesh mesh = make_tet_ball({4, 1.0});
-  const std::vector<Index> region =
-      tets_in_sphere(mesh.V, mesh.T, Vector3d(kRegionX, 0, 0), kRegionR);
+  std::vector<Index> region;
+  VolumePreservingOptions o = inverting_options(mesh, &region);
   ASSERT_FALSE(region.empty());
-  VolumePreservingOptions o;
-  o.tet_importance = tet_importance_from_region(mesh.num_tets(), region, kFactor);
-  o.mass_corrections = 3;
   const VolumePreservingResult r = volume_preserving_map(mesh, o);
   EXPECT_LE(r.ot_max_relative_error, 1e-6);
   // The OT map inverts tets (recounted from its positions), the repair removes all of them.
@@ -108,11 +115,8 @@ TEST(VolumePreservingRepair, OtInversionsRepairedWithBoundaryOnTheSphere) {
 // them fixed.
 TEST(VolumePreservingRepair, BarrierAloneWithSlidingBoundary) {
   const TetMesh mesh = make_tet_ball({4, 1.0});
-  const std::vector<Index> region =
-      tets_in_sphere(mesh.V, mesh.T, Vector3d(kRegionX, 0, 0), kRegionR);
-  VolumePreservingOptions o;
-  o.tet_importance = tet_importance_from_region(mesh.num_tets(), region, kFactor);
-  o.mass_corrections = 3;
+  std::vector<Index> region;
+  VolumePreservingOptions o = inverting_options(mesh, &region);
   o.global_untangle = false;
   o.untangle_rounds = 0;
   o.polish_sweeps = 0;
@@ -147,11 +151,8 @@ double recomputed_log_volume(const TetMesh& mesh, const VectorXd& importance, co
 // than the OT map's (both recounted from the positions).
 TEST(VolumePreservingRepair, WholeMeshStageAloneLeavesNoInvertedTet) {
   const TetMesh mesh = make_tet_ball({4, 1.0});
-  const std::vector<Index> region =
-      tets_in_sphere(mesh.V, mesh.T, Vector3d(kRegionX, 0, 0), kRegionR);
-  VolumePreservingOptions o;
-  o.tet_importance = tet_importance_from_region(mesh.num_tets(), region, kFactor);
-  o.mass_corrections = 3;
+  std::vector<Index> region;
+  VolumePreservingOptions o = inverting_options(mesh, &region);
   o.local_repair = false;
   o.polish_sweeps = 0;
   const VolumePreservingResult r = volume_preserving_map(mesh, o);
