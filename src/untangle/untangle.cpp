@@ -25,6 +25,9 @@ namespace brenier {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+/// Steps of tiny relative decrease after which a stage stops although elements stay folded
+/// (see UntangleOptions::stop_stage_while_folded).
+constexpr int kStalledSteps = 30;
 
 // χ(D, ε) = (D + sqrt(ε² + D²)) / 2, written for D ≤ 0 without cancellation.
 inline double chi(double eps, double det) {
@@ -581,7 +584,7 @@ class Untangler {
     std::vector<double> rho;
     VectorXd d(N), x_new(N), g_new(N), q(N);
     std::vector<double> alpha_k(mem);
-    int iter = 0;
+    int iter = 0, stalled = 0;
     for (; iter < options_.lbfgs_iterations; ++iter) {
       if (gradient_small(g)) break;
       // Two-loop recursion.
@@ -660,9 +663,14 @@ class Untangler {
       // short one lowers E little), nor while an element is folded (on a large mesh the few
       // folded elements weigh little in E; a stage stopped on E's relative decrease would
       // leave them as they are).
-      const bool may_stop =
-          options_.stop_stage_while_folded || (iter > 0 && active_min_det_cached() > 0);
-      if (may_stop && E_old - E <= options_.stage_tolerance * std::abs(E)) {
+      // A stage whose folded elements have not unfolded after kStalledSteps steps of tiny
+      // decrease stops too (ε shrinks, or the caller's next pass takes over): running it to
+      // lbfgs_iterations made ring runs of armadillo cost minutes.
+      const bool tiny = E_old - E <= options_.stage_tolerance * std::abs(E);
+      stalled = tiny ? stalled + 1 : 0;
+      const bool may_stop = options_.stop_stage_while_folded ||
+                            (iter > 0 && (stalled >= kStalledSteps || active_min_det_cached() > 0));
+      if (may_stop && tiny) {
         ++iter;
         break;
       }

@@ -1013,6 +1013,24 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
       }
       if (w.inverted() >= round_start) break;  // the round repaired nothing
     }
+    // 5e. boundary faces folded over on S² although their tets are positive: the boundary
+    // pass (its cone constraints keep every boundary face's orientation), then kernel moves
+    // for the interior it may have inverted; kept only if fewer tets and faces stay folded.
+    if (options.local_repair && folded_boundary_faces(w.X, T) > 0) {
+      const auto ts = Clock::now();
+      const Points3 keep = w.X;
+      const Index before = w.inverted() + folded_boundary_faces(w.X, T);
+      const RepairStats rb = slide_boundary(w, options.untangle_rounds, options.untangle_max_rings);
+      RepairStats rs;
+      if (w.inverted() > 0) rs = untangle(w, options.untangle_rounds, options.untangle_max_rings);
+      if (w.inverted() + folded_boundary_faces(w.X, T) < before) {
+        R.boundary_slide_moves += rb.moves;
+        R.untangle_moves += rs.moves;
+      } else {
+        w.X = keep;
+      }
+      stage("unfold boundary faces", ts);
+    }
     R.repair_seconds = elapsed_seconds(tu);
   }
   R.image_before_polish = w.X;

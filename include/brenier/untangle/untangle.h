@@ -49,7 +49,9 @@ struct UntangleOptions {
   /// false: the relative-decrease test applies only while no element is folded, and not on a
   /// stage's first step: on a large mesh a few folded elements weigh too little in E_ε for
   /// that test to see them, and stages of one or two steps leave them folded while ε
-  /// shrinks (the whole-mesh stage of volume_preserving.h sets it).
+  /// shrinks (the whole-mesh stage of volume_preserving.h sets it). A stage with folded
+  /// elements still stops after 30 consecutive steps of such tiny decrease (a stalled stage
+  /// run to lbfgs_iterations cost minutes on armadillo's rings for nothing).
   bool stop_stage_while_folded = true;
   /// The outer loop stops once no element has det J ≤ 0 and the last stage lowered E by less
   /// than this fraction.
