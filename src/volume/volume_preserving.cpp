@@ -19,6 +19,8 @@
 #include "brenier/core/error.h"
 #include "brenier/core/timing.h"
 #include "brenier/geometry/areas_volumes.h"
+#include "brenier/mesh/surface_mesh.h"
+#include "brenier/mesh/topology.h"
 #include "brenier/ot/ball_ot.h"
 #include "brenier/untangle/untangle.h"
 #include "brenier/volume/volume_importance.h"
@@ -58,8 +60,11 @@ struct Work {
   std::vector<std::vector<std::pair<Index, int>>> vtets;  // (tet, slot) around each vertex
   std::vector<std::vector<Index>> nbrs;
   std::vector<char> boundary;
+  /// Boundary faces (tet-vertex indices, outward): face (a, b, c) keeps its orientation on
+  /// S² while det[a, b, c] > 0.
+  std::vector<std::array<Index, 3>> faces;
   /// Per boundary vertex v, the other two corners (u, w) of each boundary face (v, u, w), in
-  /// the face's outward order: the face keeps its orientation on S² while det[v, u, w] > 0.
+  /// the face's outward order.
   std::vector<std::vector<std::array<Index, 2>>> fan;
 
   void star(Index v, std::vector<StarTet>& out) const {
@@ -310,39 +315,14 @@ Index inverted_boundary_tets(const Points3& X, const Tetrahedra& T,
   return k;
 }
 
-/// The faces of T used by one tet only, as (tet, slot of the vertex opposite), sorted by
-/// their vertex triples; with kOthers[slot] they are oriented outward.
-std::vector<std::pair<Index, int>> single_faces(const Tetrahedra& T) {
-  std::vector<std::pair<std::array<Index, 3>, std::pair<Index, int>>> faces;
-  faces.reserve(static_cast<std::size_t>(4 * T.rows()));
-  for (Index t = 0; t < T.rows(); ++t)
-    for (int k = 0; k < 4; ++k) {
-      std::array<Index, 3> f{T(t, kOthers[k][0]), T(t, kOthers[k][1]), T(t, kOthers[k][2])};
-      std::sort(f.begin(), f.end());
-      faces.push_back({f, {t, k}});
-    }
-  std::sort(faces.begin(), faces.end());
-  std::vector<std::pair<Index, int>> out;
-  for (std::size_t i = 0; i < faces.size();) {
-    std::size_t j = i;
-    while (j < faces.size() && faces[j].first == faces[i].first) ++j;
-    if (j == i + 1) out.push_back(faces[i].second);
-    i = j;
-  }
-  return out;
-}
-
 /// Boundary faces folded over on S²: det[a, b, c] ≤ 0 for the outward face (a, b, c). A map
 /// with every tet positive can still fold its boundary over itself along the sphere (an
 /// interior vertex in the thin cap between a flipped face's plane and S²); such a map is not
 /// injective, so these are counted and never created by the polish.
-Index folded_boundary_faces(const Points3& X, const Tetrahedra& T) {
+Index folded_boundary_faces(const Points3& X, const std::vector<std::array<Index, 3>>& faces) {
   Index k = 0;
-  for (const auto& [t, s] : single_faces(T)) {
-    const Vector3d a = X.row(T(t, kOthers[s][0])), b = X.row(T(t, kOthers[s][1]));
-    const Vector3d c = X.row(T(t, kOthers[s][2]));
-    if (!(a.dot(b.cross(c)) > 0)) ++k;
-  }
+  for (const auto& f : faces)
+    if (!(Vector3d(X.row(f[0])).dot(Vector3d(X.row(f[1])).cross(Vector3d(X.row(f[2])))) > 0)) ++k;
   return k;
 }
 
@@ -358,14 +338,7 @@ RepairStats slide_boundary(Work& w, int rounds, int max_rings) {
   const Tetrahedra& T = *w.T;
   const Index n = w.X.rows(), m = T.rows();
   std::vector<std::array<Index, 4>> ext;
-  for (const auto& [t, k] : single_faces(T)) {
-    if (!w.boundary[T(t, kOthers[k][0])] || !w.boundary[T(t, kOthers[k][1])] ||
-        !w.boundary[T(t, kOthers[k][2])])
-      continue;
-    std::array<Index, 4> c{T(t, 0), T(t, 1), T(t, 2), T(t, 3)};
-    c[k] = n;  // the origin
-    ext.push_back(c);
-  }
+  for (const auto& f : w.faces) ext.push_back({n, f[0], f[1], f[2]});  // n: the origin
   for (Index t = 0; t < m; ++t)
     if (w.boundary[T(t, 0)] && w.boundary[T(t, 1)] && w.boundary[T(t, 2)] && w.boundary[T(t, 3)])
       ext.push_back({T(t, 0), T(t, 1), T(t, 2), T(t, 3)});
@@ -535,6 +508,7 @@ PolishStats polish(Work& w, const VectorXd& target, int sweeps, double tolerance
   double total = image_volume();
   if (!(total > 0)) return st;
   std::vector<StarTet> S;
+  std::vector<std::array<Index, 2>> keep;  // per vertex: its unfolded boundary faces
   double prev = log_volume_deviation(w.X, *w.T, target);
   // Active set: a sweep visits the vertices that moved in the last sweep or have a neighbour
   // that did (a vertex with an unchanged star would find the same step, or none, again).
@@ -550,7 +524,7 @@ PolishStats polish(Work& w, const VectorXd& target, int sweeps, double tolerance
         if (!(s.a.dot(x - s.anchor) > 0)) ok = false;
       if (!ok) continue;  // inverted star: left as reported
       // Boundary faces around v that are unfolded on S² stay so (folded ones are left).
-      std::vector<std::array<Index, 2>> keep;
+      keep.clear();
       if (on_boundary)
         for (const auto& [a, b] : w.fan[v])
           if (x.dot(Vector3d(w.X.row(a)).cross(Vector3d(w.X.row(b)))) > 0) keep.push_back({a, b});
@@ -798,10 +772,18 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
   }
   w.boundary.assign(n, 0);
   for (Index v : boundary.vertices) w.boundary[v] = 1;
-  w.fan.assign(n, {});
-  for (const auto& [t, k] : single_faces(T))
-    for (int r = 0; r < 3; ++r)
-      w.fan[T(t, kOthers[k][r])].push_back({T(t, kOthers[k][(r + 1) % 3]), T(t, kOthers[k][(r + 2) % 3])});
+  {
+    std::vector<Index> to_tet;
+    // Outward with respect to the positively oriented tets T (mesh.T may have flipped ones).
+    const SurfaceMesh surface = boundary_surface(TetMesh{mesh.V, T}, &to_tet);
+    w.fan.assign(n, {});
+    for (Index f = 0; f < surface.num_faces(); ++f) {
+      const std::array<Index, 3> c{to_tet[surface.F(f, 0)], to_tet[surface.F(f, 1)],
+                                   to_tet[surface.F(f, 2)]};
+      w.faces.push_back(c);
+      for (int r = 0; r < 3; ++r) w.fan[c[r]].push_back({c[(r + 1) % 3], c[(r + 2) % 3]});
+    }
+  }
 
   // 2. masses
   VectorXd nu0 = VectorXd::Zero(n);
@@ -1016,14 +998,14 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
     // 5e. boundary faces folded over on S² although their tets are positive: the boundary
     // pass (its cone constraints keep every boundary face's orientation), then kernel moves
     // for the interior it may have inverted; kept only if fewer tets and faces stay folded.
-    if (options.local_repair && folded_boundary_faces(w.X, T) > 0) {
+    if (options.local_repair && folded_boundary_faces(w.X, w.faces) > 0) {
       const auto ts = Clock::now();
       const Points3 keep = w.X;
-      const Index before = w.inverted() + folded_boundary_faces(w.X, T);
+      const Index before = w.inverted() + folded_boundary_faces(w.X, w.faces);
       const RepairStats rb = slide_boundary(w, options.untangle_rounds, options.untangle_max_rings);
       RepairStats rs;
       if (w.inverted() > 0) rs = untangle(w, options.untangle_rounds, options.untangle_max_rings);
-      if (w.inverted() + folded_boundary_faces(w.X, T) < before) {
+      if (w.inverted() + folded_boundary_faces(w.X, w.faces) < before) {
         R.boundary_slide_moves += rb.moves;
         R.untangle_moves += rs.moves;
       } else {
@@ -1074,7 +1056,7 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
   if (!groups.empty()) R.importance_shares = group_shares(R.image, T, q, groups);
   R.inverted_tets = w.inverted();
   R.inverted_boundary_tets = inverted_boundary_tets(R.image, T, w.boundary);
-  R.folded_boundary_faces = folded_boundary_faces(R.image, T);
+  R.folded_boundary_faces = folded_boundary_faces(R.image, w.faces);
   R.log_volume_final = log_volume_deviation(R.image, T, q, &R.log_volume_final_sd);
   R.image_volume = 0;
   for (Index t = 0; t < m; ++t) R.image_volume += signed_volume(R.image, T, t);
