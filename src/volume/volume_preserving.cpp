@@ -53,6 +53,19 @@ struct StarTet {
   Vector3d a, anchor;
 };
 
+/// Boundary faces folded over on S²: det[a, b, c] ≤ 0 for the outward face (a, b, c). A map
+/// with every tet positive can still fold its boundary over itself along the sphere (an
+/// interior vertex in the thin cap between a flipped face's plane and S²); such a map is not
+/// injective, so these are counted and never created by the polish.
+bool folded_on_sphere(const Points3& X, const std::array<Index, 3>& f) {
+  return !(Vector3d(X.row(f[0])).dot(Vector3d(X.row(f[1])).cross(Vector3d(X.row(f[2])))) > 0);
+}
+Index folded_boundary_faces(const Points3& X, const std::vector<std::array<Index, 3>>& faces) {
+  Index k = 0;
+  for (const auto& f : faces) k += folded_on_sphere(X, f);
+  return k;
+}
+
 /// The image being repaired and polished.
 struct Work {
   const Tetrahedra* T = nullptr;
@@ -81,6 +94,9 @@ struct Work {
       if (!(signed_volume(X, *T, t) > 0)) ++k;
     return k;
   }
+  Index folded() const { return folded_boundary_faces(X, faces); }
+  /// What the repair must bring to 0: inverted tets and boundary faces folded over on S².
+  Index defects() const { return inverted() + folded(); }
 };
 
 /// Point of the boundary chart at x (on S²): normalize(x + u₀e₁ + u₁e₂).
@@ -315,17 +331,6 @@ Index inverted_boundary_tets(const Points3& X, const Tetrahedra& T,
   return k;
 }
 
-/// Boundary faces folded over on S²: det[a, b, c] ≤ 0 for the outward face (a, b, c). A map
-/// with every tet positive can still fold its boundary over itself along the sphere (an
-/// interior vertex in the thin cap between a flipped face's plane and S²); such a map is not
-/// injective, so these are counted and never created by the polish.
-Index folded_boundary_faces(const Points3& X, const std::vector<std::array<Index, 3>>& faces) {
-  Index k = 0;
-  for (const auto& f : faces)
-    if (!(Vector3d(X.row(f[0])).dot(Vector3d(X.row(f[1])).cross(Vector3d(X.row(f[2])))) > 0)) ++k;
-  return k;
-}
-
 /// Boundary pass of the repair, for inverted tets with all four vertices on S²: such a tet
 /// keeps its sign whatever the interior does (with vertices on S² it is positive iff its
 /// fourth vertex lies outside the spherical circumcircle of a boundary face, a Delaunay-like
@@ -395,12 +400,18 @@ InteriorUntangle untangle_interior(Work& w, const Points3& shape, const VectorXd
     for (Index v = 0; v < n; ++v)
       if (movable(v) && !w.vtets[v].empty()) freev[v] = 1, set.push_back(v);
   } else {
+    auto seed = [&](Index v) {
+      if (movable(v) && !freev[v]) freev[v] = 1, set.push_back(v);
+    };
     for (Index t = 0; t < m; ++t)
       if (!(signed_volume(w.X, T, t) > 0))
-        for (int k = 0; k < 4; ++k) {
-          const Index v = T(t, k);
-          if (movable(v) && !freev[v]) freev[v] = 1, set.push_back(v);
-        }
+        for (int k = 0; k < 4; ++k) seed(T(t, k));
+    // a boundary face folded over on S² (its tets may all be positive): its corners, which
+    // the order elements of the sliding boundary unfold
+    if (slide)
+      for (const auto& f : w.faces)
+        if (folded_on_sphere(w.X, f))
+          for (Index v : f) seed(v);
     for (int g = 0; g < rings; ++g) {
       const std::size_t end = set.size();
       for (std::size_t i = 0; i < end; ++i)
@@ -444,12 +455,6 @@ InteriorUntangle untangle_interior(Work& w, const Points3& shape, const VectorXd
       for (int k = 0; k < 3; ++k) D.col(k) = (X.row(TL(i, k + 1)) - X.row(TL(i, 0))).transpose();
       if (D.determinant() > 1e-3 * 6 * vol[i]) ref[i] = D;
     }
-  auto inverted = [&](const Points3& P) {
-    Index k = 0;
-    for (Index t = 0; t < ml; ++t)
-      if (!(signed_volume(P, TL, t) > 0)) ++k;
-    return k;
-  };
   SlidingConstraints sliding;
   if (slide) {
     sliding.on.assign(nl, -1);
@@ -458,7 +463,7 @@ InteriorUntangle untangle_interior(Work& w, const Points3& shape, const VectorXd
     for (Index i = 0; i < nl; ++i)
       if (!fixed[i] && w.boundary[global[i]]) sliding.on[i] = 0, ++out.sliding_vertices;
   }
-  const Index before = inverted(X);
+  const Index before = w.defects();
   out.result = untangle_tetrahedra(X, TL, ref, fixed, {}, options, sliding);
   out.free_vertices = static_cast<Index>(set.size());
   out.tets = ml;
@@ -468,11 +473,13 @@ InteriorUntangle untangle_interior(Work& w, const Points3& shape, const VectorXd
       const double r = X.row(i).norm();
       if (r > 0) X.row(i) /= r;
     }
-  // Kept only if it leaves fewer inverted tets (the untangler returns its best state, which
-  // need not beat the start when it cannot untangle).
-  if (X.allFinite() && inverted(X) < before)
-    for (Index i = 0; i < nl; ++i)
-      if (!fixed[i]) w.X.row(global[i]) = X.row(i);
+  // Kept only if it leaves fewer inverted tets and folded boundary faces (the untangler
+  // returns its best state, which need not beat the start when it cannot untangle).
+  if (!X.allFinite()) return out;
+  const Points3 keep = w.X;
+  for (Index i = 0; i < nl; ++i)
+    if (!fixed[i]) w.X.row(global[i]) = X.row(i);
+  if (w.defects() >= before) w.X = keep;
   return out;
 }
 
@@ -907,7 +914,7 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
   R.inverted_before_repair = best_inverted;
 
   // 5. repair
-  if (best_inverted > 0) {
+  if (best_inverted > 0 || w.folded() > 0) {
     const auto tu = Clock::now();
     auto stage = [&](const std::string& name, const Clock::time_point& ts) {
       double sd = 0;
@@ -929,7 +936,7 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
       UntangleOptions region = options.global_untangle_options;
       region.max_outer_iterations = options.global_untangle_region_outer;
       for (int rings : options.global_untangle_rings) {
-        if (w.inverted() == 0) break;
+        if (w.defects() == 0) break;
         const auto tr = Clock::now();
         const InteriorUntangle ir = untangle_interior(w, shape, target, std::max(rings, 0),
                                                       true, false, region);
@@ -998,14 +1005,14 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
     // 5e. boundary faces folded over on S² although their tets are positive: the boundary
     // pass (its cone constraints keep every boundary face's orientation), then kernel moves
     // for the interior it may have inverted; kept only if fewer tets and faces stay folded.
-    if (options.local_repair && folded_boundary_faces(w.X, w.faces) > 0) {
+    if (options.local_repair && w.folded() > 0) {
       const auto ts = Clock::now();
       const Points3 keep = w.X;
-      const Index before = w.inverted() + folded_boundary_faces(w.X, w.faces);
+      const Index before = w.defects();
       const RepairStats rb = slide_boundary(w, options.untangle_rounds, options.untangle_max_rings);
       RepairStats rs;
       if (w.inverted() > 0) rs = untangle(w, options.untangle_rounds, options.untangle_max_rings);
-      if (w.inverted() + folded_boundary_faces(w.X, w.faces) < before) {
+      if (w.defects() < before) {
         R.boundary_slide_moves += rb.moves;
         R.untangle_moves += rs.moves;
       } else {
