@@ -108,19 +108,23 @@ class NewtonLinearSolver {
     multigrid_ = choice == OtLinearSolver::Multigrid ||
                  (choice == OtLinearSolver::Automatic &&
                   n >= (volumetric ? kMultigridSites : kSurfaceMultigridSites));
-    // Surface triangulations (planar and spherical diagrams, mean degree ≤ 6): CHOLMOD's own
-    // choice, simplicial until the factor is large enough for dense blocks to pay;
-    // volumetric ones (mean degree ~15): supernodal.
+    // Surface triangulations (planar and spherical diagrams, mean degree ≤ 8): simplicial.
+    // Their supernodes are small, so the dense blocks of a supernodal factor gain little,
+    // while its BLAS calls wake the BLAS library's worker threads, which then spin for a
+    // while and take CPU from the TBB workers (at 10⁴ sites the supernodal factorization
+    // that CHOLMOD's own choice picks took 1.5–4× the simplicial one's time on a loaded
+    // machine). Volumetric ones (mean degree ~15): supernodal.
     SpdSolverOptions so;
     so.cholmod_factorization =
-        mean_degree <= 8 ? CholmodFactorization::Automatic : CholmodFactorization::Supernodal;
+        mean_degree <= 8 ? CholmodFactorization::Simplicial : CholmodFactorization::Supernodal;
     chol_ = SpdSolver(so);
   }
   static constexpr Index kMultigridSites = 8000;
   /// Surface diagrams: the Cholesky factor grows as n log n and CG on it costs two sweeps of
-  /// the factor per iteration; from a few 10⁴ sites on, the AMG V-cycle is cheaper (and at
-  /// 10⁶ sites needs ~30 % less memory).
-  static constexpr Index kSurfaceMultigridSites = 20000;
+  /// the factor per iteration; the AMG V-cycle costs about as much at 10⁵ sites (the
+  /// simplicial factor's linear solves were 25–40 % cheaper at 3·10³ … 5·10⁴ sites, equal
+  /// at 10⁵) and needs ~30 % less memory, and less time beyond.
+  static constexpr Index kSurfaceMultigridSites = 100000;
 
   bool multigrid() const { return multigrid_; }
   /// Whether a preconditioner is held.

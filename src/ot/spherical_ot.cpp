@@ -62,25 +62,34 @@ PowerDiagram2 build_sphere_diagram(const Points3& y, const VectorXd& w, double o
   pts.emplace_back(WPoint3(K::Point_3(0, 0, 0), origin_weight), n);
   Rt3 rt;
   rt.insert(pts.begin(), pts.end());
+  std::vector<Rt3::Vertex_handle> vertex(n);
   Index visible = 0;
   for (auto v = rt.finite_vertices_begin(); v != rt.finite_vertices_end(); ++v)
     if (v->info() < n) {
       d.hidden[v->info()] = 0;
+      vertex[v->info()] = v;
       ++visible;
     }
   if (stop_if_hidden && visible < n) {
     d.seconds = seconds_since(t0);
     return d;
   }
-  std::vector<std::pair<Index, Index>> edges;
-  edges.reserve(16 * n);
-  for (auto e = rt.finite_edges_begin(); e != rt.finite_edges_end(); ++e) {
-    const Index a = e->first->vertex(e->second)->info(), b = e->first->vertex(e->third)->info();
-    if (a >= n || b >= n) continue;
-    edges.emplace_back(a, b);
-    edges.emplace_back(b, a);
+  // Neighbours per vertex from its incident cells (sorted per vertex: degrees are small);
+  // cheaper than the edge iterator, which circulates around every edge to visit it once,
+  // followed by a global sort of the edge list.
+  d.neighbors.reserve(8 * n);
+  std::vector<Rt3::Vertex_handle> adj;
+  for (Index i = 0; i < n; ++i) {
+    if (!d.hidden[i]) {
+      const auto first = static_cast<Index>(d.neighbors.size());
+      adj.clear();
+      rt.finite_adjacent_vertices(vertex[i], std::back_inserter(adj));
+      for (const auto& u : adj)
+        if (u->info() < n) d.neighbors.push_back(u->info());
+      std::sort(d.neighbors.begin() + first, d.neighbors.end());
+    }
+    d.offsets[i + 1] = static_cast<Index>(d.neighbors.size());
   }
-  detail::neighbors_from_edges(edges, n, d.offsets, d.neighbors);
   d.seconds = seconds_since(t0);
   return d;
 }
@@ -198,7 +207,6 @@ void clip(Region& R, int q, Scratch& S) {
       const Frame f = frame_at(C, R.v[k].p);
       S.frames[k] = f;
       const int k1 = k + 1 < e ? k + 1 : b;
-      const double phib = m == 1 ? kTwoPi : angle_to(f, R.v[k1].p);
       S.arc_first[k] = static_cast<int>(S.pieces.size());
       if (const int co = coincidence(C, N)) {
         // The arc lies on the new circle (a cell edge along a triangle edge of a source
@@ -210,9 +218,19 @@ void clip(Region& R, int q, Scratch& S) {
       // g(φ) = N.c − ⟨x(φ), N.m⟩ = A + B cos φ + Cc sin φ, inside where g ≤ 0.
       const double A = N.c - C.c * C.m.dot(N.m);
       const double B = -C.s * f.e1.dot(N.m), Cc = -C.s * f.e2.dot(N.m);
+      const double Rr = std::sqrt(B * B + Cc * Cc);  // |B|, |Cc| ≤ 1: no overflow to guard
+      if (std::abs(A) > Rr * (1 + 1e-12)) {
+        // The circles do not meet: the arc is all inside or all outside, by the sign of g
+        // (most arcs against most circles, so neither its end angle nor g at its middle is
+        // computed; the margin keeps the decision the same as g's sign there).
+        const bool in = A < 0;
+        S.pieces.push_back({0.0, in});
+        (in ? any_in : any_out) = true;
+        continue;
+      }
+      const double phib = m == 1 ? kTwoPi : angle_to(f, R.v[k1].p);
       double roots[2];
       int nr = 0;
-      const double Rr = std::hypot(B, Cc);
       if (Rr > std::abs(A)) {
         const double psi = std::atan2(Cc, B), del = std::acos(-A / Rr);
         for (double r : {psi - del, psi + del}) {
@@ -469,10 +487,12 @@ CellSums integrate_on_mesh(const Region& cell, double cell_area, Index i,
   return total;
 }
 
-/// The cells; with stop_if_hidden, a diagram that hides a target (an empty cell: a Newton
-/// trial that will be rejected) is returned without integrating (mass 0, empty_cells set).
+/// The cells; with stop_if_empty (a Newton trial, rejected when a cell is empty), the cells
+/// come back unintegrated (mass 0, empty_cells ≥ 1) as soon as one is found empty: a diagram
+/// that hides a target, or, the usual case, a cell of a visible target that misses the
+/// sphere, which only the clipping reveals.
 SphericalPowerCells spherical_cells(const SphericalDomain& domain, const Points3& y,
-                                    const VectorXd& w, bool stop_if_hidden) {
+                                    const VectorXd& w, bool stop_if_empty) {
   const bool mesh = domain.kind() == SphericalDomain::Kind::Triangulated;
   const Index n = y.rows();
   if (w.size() != n)
@@ -491,15 +511,18 @@ SphericalPowerCells spherical_cells(const SphericalDomain& domain, const Points3
   // power distance exceeds every target's on S² (|x − y|² ≤ 4), so the loop ends.
   for (int attempt = 0;; ++attempt) {
   const double W0 = wmax - 1 + kOriginMargin - attempt;
-  R.diagram = build_sphere_diagram(y, w, W0, stop_if_hidden && attempt == 0);
+  R.diagram = build_sphere_diagram(y, w, W0, stop_if_empty && attempt == 0);
   R.diagram_seconds += R.diagram.seconds;
-  if (stop_if_hidden && attempt == 0) {
+  auto unintegrated = [&](Index empty) {
+    R.mass = VectorXd::Zero(n);
+    R.cost = VectorXd::Zero(n);
+    R.centroid = Points3::Constant(n, 3, std::numeric_limits<double>::quiet_NaN());
+    R.empty_cells = empty;
+  };
+  if (stop_if_empty && attempt == 0) {
     const Index hidden = R.diagram.num_hidden();
     if (hidden > 0) {
-      R.mass = VectorXd::Zero(n);
-      R.cost = VectorXd::Zero(n);
-      R.centroid = Points3::Constant(n, 3, std::numeric_limits<double>::quiet_NaN());
-      R.empty_cells = hidden;
+      unintegrated(hidden);
       return R;
     }
   }
@@ -510,16 +533,23 @@ SphericalPowerCells spherical_cells(const SphericalDomain& domain, const Points3
   R.centroid = Points3::Zero(n, 3);
   fside.assign(D.neighbors.size(), 0.0);
   cside.assign(D.neighbors.size(), 0.0);
-  std::atomic<bool> origin_active{false};
+  std::atomic<bool> origin_active{false}, found_empty{false};
   tbb::enumerable_thread_specific<Scratch> scratch;
   tbb::parallel_for(tbb::blocked_range<Index>(0, n, 128), [&](const auto& range) {
     Scratch& S = scratch.local();
     Region Rg;
     for (Index i = range.begin(); i != range.end(); ++i) {
+      if (stop_if_empty && found_empty.load(std::memory_order_relaxed)) return;
       if (D.hidden[i]) continue;
+      // An empty cell ends a trial when its neighbours' constraints alone empty it; once the
+      // origin's constraint has been applied, a lower origin weight (the next attempt, with
+      // other neighbours) may give it measure.
+      auto empty_cell = [&](bool maybe_by_origin) {
+        if (!maybe_by_origin) found_empty.store(true, std::memory_order_relaxed);
+      };
       const Vector3d yi = y.row(i).transpose();
       S.circles.clear();
-      bool empty = false;
+      bool empty = false, by_neighbour = false;
       auto add = [&](const Vector3d& a, double b, Index tag) {
         // half-space ⟨x, a⟩ ≤ b  ⇔  ⟨x, −a/|a|⟩ ≥ −b/|a|
         const double la = a.norm();
@@ -528,6 +558,7 @@ SphericalPowerCells spherical_cells(const SphericalDomain& domain, const Points3
         if (c <= -1) return;  // the whole sphere satisfies it
         if (c >= 1) {
           empty = true;
+          if (tag != kOriginTag) by_neighbour = true;
           return;
         }
         S.circles.push_back({-a / la, c, std::sqrt((1 - c) * (1 + c)), tag, 1 / (2 * la)});
@@ -537,31 +568,50 @@ SphericalPowerCells spherical_cells(const SphericalDomain& domain, const Points3
         const Vector3d yj = y.row(j).transpose();
         add(yj - yi, 0.5 * (yj.squaredNorm() - yi.squaredNorm() + w[i] - w[j]), k);
       }
-      add(-yi, 0.5 * (-yi.squaredNorm() + w[i] - W0), kOriginTag);
-      if (empty) continue;
-      // Most restrictive first: the region shrinks to the cell after a few clips.
+      // Most restrictive first: the region shrinks to the cell after a few clips. The origin's
+      // cap last: wide (it only keeps the origin's region off the sphere), it rarely cuts a
+      // cell, and a cell emptied before it is empty whatever the origin's weight.
       std::sort(S.circles.begin(), S.circles.end(),
                 [](const Circ& a, const Circ& b) { return a.c > b.c; });
+      add(-yi, 0.5 * (-yi.squaredNorm() + w[i] - W0), kOriginTag);
+      if (empty) {
+        empty_cell(!by_neighbour);
+        continue;
+      }
       Rg.state = Region::Sphere;
       Rg.clear();
-      for (int q = 0; q < static_cast<int>(S.circles.size()) && Rg.state != Region::Empty; ++q)
+      bool origin_applied = false;
+      for (int q = 0; q < static_cast<int>(S.circles.size()) && Rg.state != Region::Empty; ++q) {
         clip(Rg, q, S);
+        origin_applied |= S.circles[q].tag == kOriginTag;
+      }
       bool active = false;
       CellSums cs = integrate(Rg, S, 1.0, mesh ? nullptr : fside.data(),
                               mesh ? nullptr : cside.data(), active);
       if (active) origin_active = true;
-      if (!(cs.area > 0)) continue;
+      if (!(cs.area > 0)) {
+        empty_cell(origin_applied);
+        continue;
+      }
       if (mesh) {
         const double l = cs.first.norm();
         const Vector3d seed = l > 0 ? Vector3d(cs.first / l) : yi;
         cs = integrate_on_mesh(Rg, cs.area, i, domain, seed, S, fside.data(), cside.data());
-        if (!(cs.area > 0)) continue;
+        if (!(cs.area > 0)) {
+          empty_cell(active);
+          continue;
+        }
       }
       R.mass[i] = cs.area;
       R.centroid.row(i) = (cs.first / cs.area).transpose();
       R.cost[i] = cs.area * (1 + yi.squaredNorm()) - 2 * yi.dot(cs.first);
     }
   });
+  if (stop_if_empty && found_empty) {
+    unintegrated(1);  // at least one
+    R.integration_seconds = seconds_since(t0);
+    return R;
+  }
   if (!origin_active || W0 < wmax - 3) break;
   }
   const PowerDiagram2& D = R.diagram;
@@ -667,7 +717,7 @@ SphericalOtResult solve_spherical_ot(const SphericalDomain& domain, const Points
   R.mass_scale = domain.measure() / masses.sum();
   const VectorXd nu = masses * R.mass_scale;
   R.target_mass = nu;
-  bool trial = false;  // Newton trials with a hidden target are rejected unintegrated
+  bool trial = false;  // Newton trials with an empty cell are rejected unintegrated
   const SphericalDomain* source = &domain;  // the density continuation's stage
   auto evaluate = [&](const VectorXd& ww) {
     SphericalPowerCells c = spherical_cells(*source, y, ww, trial);

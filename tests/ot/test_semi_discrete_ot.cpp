@@ -268,7 +268,7 @@ TEST(SemiDiscreteOt, ContrastThousandInTheDisk) {
   expect_converged(dom, y, R, 1e-9);
   EXPECT_EQ(R.start, "voronoi");
   // The same problem with every Newton system by AMG-preconditioned CG (what Automatic takes
-  // from 20 000 targets): the same fixed point, no fine-level factorization.
+  // from 100 000 targets): the same fixed point, no fine-level factorization.
   o.linear_solver = OtLinearSolver::Multigrid;
   const auto M = solve_semi_discrete_ot(dom, y, nu, o);
   expect_converged(dom, y, M, 1e-9);
@@ -279,18 +279,42 @@ TEST(SemiDiscreteOt, ContrastThousandInTheDisk) {
   EXPECT_LT(dw.cwiseAbs().maxCoeff(), 1e-6 * (R.weights.maxCoeff() - R.weights.minCoeff()));
 }
 
-TEST(SemiDiscreteOt, AutomaticLinearSolverTakesMultigridForLargeDiagrams) {
-  // 25 000 targets, non-uniform masses: Automatic builds an AMG hierarchy, factorizes nothing.
-  std::mt19937 rng(5);
-  const int n = 25000;
+/// n non-uniform targets in the disk (seeded), solved with the Automatic linear solver in at
+/// most `iterations` Newton iterations.
+SemiDiscreteOtResult automatic_disk_solve(int n, unsigned seed, int iterations) {
+  std::mt19937 rng(seed);
   Points2 y;
   VectorXd nu;
   test::nonuniform_disk_targets(n, rng, y, nu);
-  const auto dom = PlanarDomain::disk();
-  const auto R = solve_semi_discrete_ot(dom, y, nu);
-  expect_converged(dom, y, R, 1e-6);
+  SemiDiscreteOtOptions o;
+  o.max_iterations = iterations;
+  const auto R = solve_semi_discrete_ot(PlanarDomain::disk(), y, nu, o);
+  if (R.status.ok) expect_converged(PlanarDomain::disk(), y, R, 1e-6);
+  return R;
+}
+
+TEST(SemiDiscreteOt, AutomaticLinearSolverFactorizesBelowOneHundredThousandTargets) {
+  // 25 000 targets, non-uniform masses: Automatic factorizes the first Newton matrix once
+  // (simplicial CHOLMOD) and solves the later ones by CG on that factor; no AMG hierarchy.
+  const auto R = automatic_disk_solve(25000, 5, SemiDiscreteOtOptions{}.max_iterations);
+  EXPECT_TRUE(R.status.ok) << R.status.message;
+  EXPECT_EQ(R.multigrid_setups, 0);
+  EXPECT_GE(R.factorizations, 1);
+  EXPECT_LE(R.factorizations, 2);
+  EXPECT_GT(R.cg_iterations, 0);
+}
+
+TEST(SemiDiscreteOt, AutomaticLinearSolverTakesMultigridFromOneHundredThousandTargets) {
+  // 100 000 targets: Automatic builds an AMG hierarchy and factorizes nothing. One Newton
+  // iteration suffices to see the choice (the full solve is covered at 25 000 targets with
+  // the multigrid forced, above); it must lower the mass error.
+  const auto R = automatic_disk_solve(100000, 6, 1);
+  EXPECT_EQ(R.iterations, 1);
   EXPECT_GE(R.multigrid_setups, 1);
   EXPECT_EQ(R.factorizations, 0);
+  ASSERT_EQ(R.history.size(), 2u);
+  EXPECT_LT(R.history[1].l2_error, R.history[0].l2_error);
+  EXPECT_GT(R.history[1].min_cell_mass, 0);
 }
 
 TEST(SemiDiscreteOt, NearlyCoincidentPairToOneInTenBillion) {

@@ -23,7 +23,7 @@ enum class CoincidentTargets {
 
 /// How the Newton systems H δ = ν − μ are solved (see damped_newton in the solvers' notes).
 enum class OtLinearSolver {
-  /// Cholesky for surface diagrams (planar, spherical) of fewer than 20 000 sites and for
+  /// Cholesky for surface diagrams (planar, spherical) of fewer than 100 000 sites and for
   /// volumetric ones of fewer than 8 000 sites; multigrid for larger ones (the Cholesky
   /// factor fills in: n log n in the plane, n^(4/3) in space).
   Automatic,
@@ -127,7 +127,7 @@ struct SemiDiscreteOtResult {
 /// gauge pinned by adding H_kk to one diagonal entry (δ_k = 0 exactly since Σ(ν − μ) = 0),
 /// CHOLMOD through SpdSolver for the first system, later ones by conjugate gradients
 /// preconditioned with the last factorization (refactorized when that converges slowly),
-/// or (options.linear_solver = Multigrid, and Automatic from 20 000 targets) every system by
+/// or (options.linear_solver = Multigrid, and Automatic from 100 000 targets) every system by
 /// CG preconditioned with an AMG hierarchy (rebuilt when that converges slowly); the step τ
 /// is halved until every cell has mass ≥ ε₀ = ½ min(min ν, min μ(W(w⁰))) and ‖μ − ν‖₂ ≤ (1 − τ/2)‖μ_k − ν‖₂. Internally the targets are
 /// renumbered along a Hilbert curve (memory locality; the diagrams are built without a new

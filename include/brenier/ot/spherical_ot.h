@@ -68,7 +68,9 @@ struct SphericalOtResult : OtResult3 {
 /// input); coincident targets are refused; targets are normalized to |y| = 1 after the
 /// check (|y| = 1 to 1e-6 required). Gauge: w₀ keeps its start value. Newton as in the
 /// planar solver (damped_newton: KMT step rule, CHOLMOD then preconditioned CG); a trial
-/// step whose diagram hides a target is rejected without integrating its cells. Options as
+/// step is rejected without integrating the rest of its cells as soon as one is found empty
+/// (a target hidden in the 3D triangulation, or, the usual case, a cell that misses the
+/// sphere, which only its clipping reveals). Options as
 /// in the planar solver (coincident and keep_polygons are ignored).
 /// Density continuation (triangulated source whose densities differ by 2× or more, no
 /// initial_weights): a sharp density (a jump, a steep ramp) lets the full Newton step hide
