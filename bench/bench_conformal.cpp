@@ -3,10 +3,12 @@
 // quality figures of each map. Prints one JSON document on stdout. Per backend: wall seconds
 // (best of two, all cores), the process CPU seconds of that run, and the wall seconds of the
 // best of two runs on one thread (TBB limited to one worker).
-// Usage: bench_conformal [MESH_DIR] [--only NAME]... [NAME=VALUE]...
+// Usage: bench_conformal [MESH_DIR] [--only NAME]... [--backend NAME]... [--once] [NAME=VALUE]...
 //   MESH_DIR default: $BRENIER_MESH_DIR/cgal or ~/.cache/brenier/meshes/cgal; --only restricts
 //   the meshes; NAME=VALUE sets ConformalOptions as the CLI's --option does
-//   (conformal_options_from_strings); the solver is then varied over eigen and cholmod.
+//   (conformal_options_from_strings); the solver is then varied over eigen and cholmod, or
+//   over the --backend names. --once: one map per mesh and backend, on one thread, and no
+//   factorization timing (for instruction counts under a profiler, e.g. callgrind).
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include <algorithm>
 #include <chrono>
@@ -52,11 +54,16 @@ double cholmod_factor_seconds(const SurfaceMesh& mesh) {
 
 int main(int argc, char** argv) {
   fs::path dir = bench::mesh_dir();
-  std::vector<std::string> settings, only;
+  std::vector<std::string> settings, only, backends;
+  bool once = false;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--only" && i + 1 < argc)
       only.push_back(argv[++i]);
+    else if (arg == "--backend" && i + 1 < argc)
+      backends.push_back(argv[++i]);
+    else if (arg == "--once")
+      once = true;
     else if (arg.find('=') != std::string::npos)
       settings.push_back(arg);
     else
@@ -78,6 +85,7 @@ int main(int argc, char** argv) {
       {"head", ConformalTarget::CircleDomain},     {"lion", ConformalTarget::CircleDomain},
       {"holes", ConformalTarget::CircleDomain},
   };
+  if (backends.empty()) backends = {"eigen", "cholmod"};
   nlohmann::json runs = nlohmann::json::array();
   for (const auto& [name, target] : cases) {
     if (!only.empty() && std::find(only.begin(), only.end(), name) == only.end()) continue;
@@ -87,25 +95,32 @@ int main(int argc, char** argv) {
       continue;
     }
     const SurfaceMesh mesh = read_surface_mesh(path);
-    const double factor_s = cholmod_factor_seconds(mesh);
+    const double factor_s = once ? NAN : cholmod_factor_seconds(mesh);
     nlohmann::json run = {{"mesh", name},
                           {"target", std::string(to_string(target))},
                           {"vertices", mesh.num_vertices()},
                           {"faces", mesh.num_faces()},
                           {"cholmod_factorization_seconds", factor_s}};
-    for (const char* backend : {"eigen", "cholmod"}) {
+    for (const std::string& backend : backends) {
       ConformalOptions opt = base;
       set_conformal_option(opt, "solver", backend);
       try {
         double best = 1e300, best_cpu = 0, best_single = 1e300;
         ConformalResult r;
-        for (int k = 0; k < 2; ++k) {
+        if (once) {
+          const tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
+          const double c0 = bench::cpu_now();
+          r = conformal_map(mesh, target, opt);
+          best = best_single = r.seconds;
+          best_cpu = bench::cpu_now() - c0;
+        }
+        for (int k = 0; k < (once ? 0 : 2); ++k) {
           const double c0 = bench::cpu_now();
           r = conformal_map(mesh, target, opt);
           const double cpu = bench::cpu_now() - c0;
           if (r.seconds < best) best = r.seconds, best_cpu = cpu;
         }
-        {
+        if (!once) {
           const tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
           for (int k = 0; k < 2; ++k)
             best_single = std::min(best_single, conformal_map(mesh, target, opt).seconds);

@@ -2,6 +2,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "parallel_ldlt.h"
 
+#include <Eigen/OrderingMethods>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <string>
@@ -12,8 +13,27 @@
 
 namespace brenier::conformal_detail {
 
+void symmetric_amd(const SparseMatrix& A,
+                   Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int>& pinv) {
+  SparseMatrix C = A;  // minimum_degree_ordering works in place
+  Eigen::internal::minimum_degree_ordering(C, pinv);
+}
+
+namespace {
+/// Eigen's AMDOrdering for a matrix the factorization has already made symmetric (full
+/// storage; SimplicialLDLT passes its own temporary copy, which the ordering may overwrite):
+/// the same minimum degree ordering without first forming the pattern of A + Aᵀ (measured:
+/// 74M → 50M instructions for the three orderings of a lion-head disk map).
+struct SymmetricAmdOrdering {
+  using PermutationType = Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int>;
+  void operator()(SparseMatrix& C, PermutationType& pinv) const {
+    Eigen::internal::minimum_degree_ordering(C, pinv);
+  }
+};
+}  // namespace
+
 struct ParallelLdlt::Impl {
-  Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower> ldlt;
+  Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, SymmetricAmdOrdering> ldlt;
   // pattern of the last analysis (compressed A only): the same pattern skips the ordering
   std::vector<SparseMatrix::StorageIndex> outer, inner;
   bool same_pattern(const SparseMatrix& A) const {

@@ -15,6 +15,11 @@
 
 namespace brenier::conformal_detail {
 
+/// Fill-reducing (approximate minimum degree) ordering of a matrix stored symmetric in full,
+/// as Eigen's AMDOrdering returns it (the inverse permutation).
+void symmetric_amd(const SparseMatrix& A,
+                   Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int>& pinv);
+
 class ParallelLdlt {
  public:
   ParallelLdlt();

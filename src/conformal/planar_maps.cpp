@@ -4,10 +4,13 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <string>
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
+#include <Eigen/OrderingMethods>
+#include <Eigen/SparseCholesky>
 
 #include <tbb/task_group.h>
 
@@ -29,6 +32,83 @@ using namespace conformal_detail;
 /// Relative depth of an inner-loop ear vertex inside its circle (the circle condition allows 1e-4).
 constexpr double kEarDepth = 5e-5;
 
+/// The cotan Laplacian with the boundary vertices ordered last, L' = [L_II L_IB; L_BI L_BB + εI],
+/// factored once (AMD on the interior block, then the boundary): the trailing block of its
+/// LDLᵀ factor is the Schur complement S + εI (S = L_BB − L_BI L_II⁻¹ L_IB), and the harmonic
+/// extension of boundary values z_B is the interior part of L'⁻¹ [0; (S + εI) z_B]. Eliminating
+/// the interior touches, per boundary row, only its path in the elimination tree; forming S as
+/// L_IBᵀ (L_II⁻¹ L_IB) took m full solves instead (measured, the whole harmonic system: 198M →
+/// 122M instructions on lion-head, m = 36; 416M → 197M on mannequin-devil, m = 64).
+/// The shift ε (the mean boundary diagonal) makes L' definite (L is singular: constants) and
+/// S + εI well conditioned, so the boundary part of the solve returns z_B to rounding.
+class BorderedLaplacian {
+ public:
+  /// A: the interior block, LIB: interior × boundary, LBB: the boundary block (m×m).
+  bool factorize(const SparseMatrix& A, const SparseMatrix& LIB, const SparseMatrix& LBB) {
+    n_ = static_cast<int>(A.rows());
+    m_ = static_cast<int>(LBB.rows());
+    // fill-reducing order of the interior (as SimplicialLDLT orders a matrix by itself)
+    Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> pinv;
+    symmetric_amd(A, pinv);
+    const Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> perm = pinv.inverse();
+    position_ = perm.indices();
+    eps_ = std::max(LBB.diagonal().cwiseAbs().mean(), 1e-300);
+    std::vector<Triplet> trip;
+    trip.reserve(A.nonZeros() + 2 * LIB.nonZeros() + LBB.nonZeros() + m_);
+    for (int k = 0; k < A.outerSize(); ++k)
+      for (SparseMatrix::InnerIterator it(A, k); it; ++it)
+        trip.emplace_back(position_[it.row()], position_[it.col()], it.value());
+    for (int k = 0; k < LIB.outerSize(); ++k)
+      for (SparseMatrix::InnerIterator it(LIB, k); it; ++it) {
+        trip.emplace_back(position_[it.row()], n_ + it.col(), it.value());
+        trip.emplace_back(n_ + it.col(), position_[it.row()], it.value());
+      }
+    for (int k = 0; k < LBB.outerSize(); ++k)
+      for (SparseMatrix::InnerIterator it(LBB, k); it; ++it)
+        trip.emplace_back(n_ + it.row(), n_ + it.col(), it.value());
+    for (int k = 0; k < m_; ++k) trip.emplace_back(n_ + k, n_ + k, eps_);
+    SparseMatrix M(n_ + m_, n_ + m_);
+    M.setFromTriplets(trip.begin(), trip.end());
+    ldlt_ = std::make_unique<Ldlt>();
+    ldlt_->compute(M);
+    if (ldlt_->info() != Eigen::Success) return false;
+    const VectorXd& D = ldlt_->vectorD();
+    for (Index k = 0; k < D.size(); ++k)
+      if (!(D(k) > 0)) return false;
+    // S + εI = L₂₂ D₂ L₂₂ᵀ from the trailing block of the unit lower factor
+    const SparseMatrix& L = ldlt_->matrixL().nestedExpression();
+    Eigen::MatrixXd L22 = Eigen::MatrixXd::Identity(m_, m_);
+    for (int k = n_; k < n_ + m_; ++k)
+      for (SparseMatrix::InnerIterator it(L, k); it; ++it)
+        if (it.row() > k) L22(it.row() - n_, k - n_) = it.value();
+    shifted_schur_ = L22 * D.tail(m_).asDiagonal() * L22.transpose();
+    return shifted_schur_.allFinite();
+  }
+  /// S = L_BB − L_BI L_II⁻¹ L_IB (boundary numbering of LBB).
+  Eigen::MatrixXd schur() const {
+    return shifted_schur_ - eps_ * Eigen::MatrixXd::Identity(m_, m_);
+  }
+  /// x = −L_II⁻¹ L_IB z_B (n×c for z_B m×c).
+  bool harmonic(const Eigen::MatrixXd& zb, Eigen::MatrixXd& x) const {
+    Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n_ + m_, zb.cols());
+    rhs.bottomRows(m_) = shifted_schur_ * zb;
+    const Eigen::MatrixXd sol = ldlt_->solve(rhs);
+    if (!sol.allFinite()) return false;
+    x.resize(n_, zb.cols());
+    for (int i = 0; i < n_; ++i) x.row(i) = sol.row(position_[i]);
+    return true;
+  }
+
+ private:
+  int n_ = 0, m_ = 0;
+  double eps_ = 0;
+  Eigen::VectorXi position_;  ///< interior vertex (interior numbering) → row of L'
+  using Ldlt = Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::NaturalOrdering<int>>;
+  std::unique_ptr<Ldlt> ldlt_;
+  Eigen::MatrixXd shifted_schur_;
+};
+
+
 /// Interior refinement of a planar circle map (the boundary loops stay on their circles).
 /// Candidates, the one with the smallest area-weighted QC and every face positively oriented
 /// wins (the discrete conformal layout itself is always a candidate):
@@ -41,16 +121,17 @@ constexpr double kEarDepth = 5e-5;
 /// What refine_harmonic solves with: the input's cotan Laplacian, its interior/boundary
 /// blocks and the interior block factored. It depends on the input alone, so it is built
 /// beside the flow (a parallel task).
-/// For the disk's boundary slide it also holds Y = L_II⁻¹ L_IB (then every harmonic extension
-/// is the product −Y z_B, no solve) and the Schur complement S = L_BB − L_IBᵀ Y, both of the
-/// input alone: built in the same task, off the flow's path.
+/// For the disk's boundary slide the whole Laplacian is factored with the boundary last
+/// instead (BorderedLaplacian): it gives the Schur complement S = L_BB − L_IBᵀ L_II⁻¹ L_IB of
+/// the input alone and the harmonic extensions.
 struct HarmonicSystem {
   SparseMatrix L, LIB;
   std::vector<int> index, bindex;  ///< interior / boundary numbering of the vertices (−1: other)
   int n = 0, m = 0;
-  ParallelLdlt solver;
+  ParallelLdlt solver;  ///< L_II, unless have_schur
   bool ok = false;  ///< factored (and n > 0)
-  Eigen::MatrixXd Y, S;  ///< n×m and m×m (boundary numbering bindex); empty unless have_schur
+  BorderedLaplacian bordered;
+  Eigen::MatrixXd S;  ///< m×m (boundary numbering bindex); empty unless have_schur
   bool have_schur = false;
 };
 
@@ -69,11 +150,15 @@ HarmonicSystem harmonic_system(const SurfaceMesh& mesh, const std::vector<char>&
   if (h.n == 0) return h;
   for (int v = 0; v < nv; ++v)
     if (used[v] && boundary[v]) h.bindex[v] = h.m++;
-  std::vector<Triplet> trip, tripB;
+  std::vector<Triplet> trip, tripB, tripBB;
   for (int k = 0; k < h.L.outerSize(); ++k)
     for (SparseMatrix::InnerIterator it(h.L, k); it; ++it) {
       const int i = static_cast<int>(it.row()), j = static_cast<int>(it.col());
-      if (h.index[i] < 0) continue;
+      if (h.index[i] < 0) {
+        if (h.bindex[i] >= 0 && h.bindex[j] >= 0)
+          tripBB.emplace_back(h.bindex[i], h.bindex[j], it.value());
+        continue;
+      }
       if (h.index[j] >= 0)
         trip.emplace_back(h.index[i], h.index[j], it.value());
       else if (h.bindex[j] >= 0)
@@ -83,19 +168,16 @@ HarmonicSystem harmonic_system(const SurfaceMesh& mesh, const std::vector<char>&
   h.LIB.resize(h.n, h.m);
   A.setFromTriplets(trip.begin(), trip.end());
   h.LIB.setFromTriplets(tripB.begin(), tripB.end());
-  h.ok = static_cast<bool>(h.solver.factorize(A));
-  if (h.ok && schur && h.m <= kMaxSlideVertices) {
-    if (h.solver.solve(Eigen::MatrixXd(h.LIB), h.Y)) {
-      h.S = -(h.LIB.transpose() * h.Y);
-      for (int k = 0; k < h.L.outerSize(); ++k)
-        for (SparseMatrix::InnerIterator it(h.L, k); it; ++it)
-          if (h.bindex[it.row()] >= 0 && h.bindex[it.col()] >= 0)
-            h.S(h.bindex[it.row()], h.bindex[it.col()]) += it.value();
-      h.have_schur = true;
-    } else {
-      h.Y.resize(0, 0);
+  if (schur && h.m <= kMaxSlideVertices) {
+    SparseMatrix LBB(h.m, h.m);
+    LBB.setFromTriplets(tripBB.begin(), tripBB.end());
+    if (h.bordered.factorize(A, h.LIB, LBB)) {
+      h.S = h.bordered.schur();
+      h.have_schur = h.ok = true;
+      return h;
     }
   }
+  h.ok = static_cast<bool>(h.solver.factorize(A));
   return h;
 }
 
@@ -113,7 +195,7 @@ void refine_harmonic(const SurfaceMesh& mesh, const HarmonicSystem& hs, const Me
   auto harmonic = [&](const Eigen::MatrixXd& zb, std::vector<Complex>& out) {
     Eigen::MatrixXd x;
     if (hs.have_schur) {
-      x = -(hs.Y * zb);
+      if (!hs.bordered.harmonic(zb, x)) return false;
     } else {
       const Eigen::MatrixXd rhs = -(LIB * zb);
       if (!solver.solve(rhs, x)) return false;
