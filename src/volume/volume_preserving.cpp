@@ -960,7 +960,9 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
     bool interior_helped = true;
     for (int round = 0; options.local_repair && round < kRepairRounds && w.inverted() > 0;
          ++round) {
-      const Index round_start = w.inverted();
+      const auto ts_round = Clock::now();
+      const Index round_start = w.defects();
+      const Points3 round_keep = w.X;
       // 5b. tets with all four vertices on S²: boundary vertices moved on S² against the
       // constraints among boundary vertices only, the interior left to 5c
       const bool slide = options.untangle_slide_boundary;
@@ -1000,7 +1002,13 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
         R.untangle_rings = std::max(R.untangle_rings, rs.rings);
         stage("untangle local moves", ts);
       }
-      if (w.inverted() >= round_start) break;  // the round repaired nothing
+      // A round that repaired nothing is undone: its boundary pass may invert interior tets
+      // that the interior pass then cannot repair (man: 300 → 1 148 → 323).
+      if (w.defects() >= round_start) {
+        w.X = round_keep;
+        stage("round undone", ts_round);
+        break;
+      }
     }
     // 5e. boundary faces folded over on S² although their tets are positive: the boundary
     // pass (its cone constraints keep every boundary face's orientation), then kernel moves
