@@ -12,6 +12,8 @@
 #include <Eigen/OrderingMethods>
 #include <Eigen/SparseCholesky>
 
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
 #include <tbb/task_group.h>
 
 #include "brenier/conformal/conformal_map.h"
@@ -121,18 +123,20 @@ class BorderedLaplacian {
 /// What refine_harmonic solves with: the input's cotan Laplacian, its interior/boundary
 /// blocks and the interior block factored. It depends on the input alone, so it is built
 /// beside the flow (a parallel task).
-/// For the disk's boundary slide the whole Laplacian is factored with the boundary last
-/// instead (BorderedLaplacian): it gives the Schur complement S = L_BB − L_IBᵀ L_II⁻¹ L_IB of
-/// the input alone and the harmonic extensions.
+/// For the disk's boundary slide it also holds the Schur complement S = L_BB − L_IBᵀ L_II⁻¹ L_IB
+/// of the input alone: on one thread from the whole Laplacian factored with the boundary last
+/// (BorderedLaplacian, which also gives the harmonic extensions); on more, from
+/// Y = L_II⁻¹ L_IB (m solves; then every harmonic extension is the product −Y z_B).
 struct HarmonicSystem {
   SparseMatrix L, LIB;
   std::vector<int> index, bindex;  ///< interior / boundary numbering of the vertices (−1: other)
   int n = 0, m = 0;
-  ParallelLdlt solver;  ///< L_II, unless have_schur
+  ParallelLdlt solver;  ///< L_II, unless have_bordered
   bool ok = false;  ///< factored (and n > 0)
-  BorderedLaplacian bordered;
+  BorderedLaplacian bordered;  ///< when have_bordered
+  Eigen::MatrixXd Y;  ///< L_II⁻¹ L_IB (n×m) when have_schur but not have_bordered
   Eigen::MatrixXd S;  ///< m×m (boundary numbering bindex); empty unless have_schur
-  bool have_schur = false;
+  bool have_schur = false, have_bordered = false;
 };
 
 /// Boundary slide (refine_harmonic): one loop of at most this many vertices (S is dense).
@@ -168,16 +172,33 @@ HarmonicSystem harmonic_system(const SurfaceMesh& mesh, const std::vector<char>&
   h.LIB.resize(h.n, h.m);
   A.setFromTriplets(trip.begin(), trip.end());
   h.LIB.setFromTriplets(tripB.begin(), tripB.end());
-  if (schur && h.m <= kMaxSlideVertices) {
+  // With one thread the bordered factorization is the cheaper way to S (less work); with
+  // more, this task runs beside the flow, and the m solves with L_II (parallel in ParallelLdlt)
+  // finish sooner than the one sequential bordered factorization (mannequin-devil, 2 threads:
+  // 0.16 s per map against 0.185 s).
+  const bool one_thread =
+      std::min<std::size_t>(tbb::this_task_arena::max_concurrency(),
+                            tbb::global_control::active_value(
+                                tbb::global_control::max_allowed_parallelism)) <= 1;
+  if (schur && h.m <= kMaxSlideVertices && one_thread) {
     SparseMatrix LBB(h.m, h.m);
     LBB.setFromTriplets(tripBB.begin(), tripBB.end());
     if (h.bordered.factorize(A, h.LIB, LBB)) {
       h.S = h.bordered.schur();
-      h.have_schur = h.ok = true;
+      h.have_schur = h.have_bordered = h.ok = true;
       return h;
     }
   }
   h.ok = static_cast<bool>(h.solver.factorize(A));
+  if (h.ok && schur && h.m <= kMaxSlideVertices) {
+    if (h.solver.solve(Eigen::MatrixXd(h.LIB), h.Y)) {
+      h.S = -(h.LIB.transpose() * h.Y);
+      for (const Triplet& t : tripBB) h.S(t.row(), t.col()) += t.value();
+      h.have_schur = true;
+    } else {
+      h.Y.resize(0, 0);
+    }
+  }
   return h;
 }
 
@@ -194,8 +215,10 @@ void refine_harmonic(const SurfaceMesh& mesh, const HarmonicSystem& hs, const Me
   // harmonic interior for boundary positions zb (m×2)
   auto harmonic = [&](const Eigen::MatrixXd& zb, std::vector<Complex>& out) {
     Eigen::MatrixXd x;
-    if (hs.have_schur) {
+    if (hs.have_bordered) {
       if (!hs.bordered.harmonic(zb, x)) return false;
+    } else if (hs.have_schur) {
+      x = -(hs.Y * zb);
     } else {
       const Eigen::MatrixXd rhs = -(LIB * zb);
       if (!solver.solve(rhs, x)) return false;
