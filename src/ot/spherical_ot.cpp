@@ -424,6 +424,10 @@ CellSums integrate(const Region& R, const Scratch& S, double rho, double* facet_
     const double gauss_bonnet = kTwoPi * (2 - R.loops()) - turn - geod;
     fan += kFourPi * std::round((gauss_bonnet - fan) / kFourPi);
     out.area = std::abs(fan - gauss_bonnet) <= 1e-10 ? fan : gauss_bonnet;
+    // Below −2π: the region has more components than χ = 2 − #loops counts (a circle through
+    // a corner of the region to rounding can cut off a corner of ~1e-20 area as a loop of its
+    // own: two disks, χ = 2, not an annulus), each extra one 4π too little.
+    if (out.area < -kTwoPi) out.area += kFourPi * std::ceil(-out.area / kFourPi);
   }
   out.first = 0.5 * vec;
   return out;

@@ -156,6 +156,48 @@ TEST(SphericalOt, NonUniformMassesConverge) {
               R.seconds, R.max_relative_error);
 }
 
+TEST(SphericalOt, TightClusterAtOnePoleAndOneTargetAtTheOther) {
+  // Twelve targets within 0.1 rad of the north pole and one at the south pole, equal masses:
+  // on the way a circle of a cell passes through a corner of its region to rounding and cuts
+  // off a corner of ~1e-20 area as a loop of its own; the area must not take the branch of
+  // Gauss–Bonnet for an annulus (it came out 4π too small, a cell "empty", and no Newton step
+  // was admissible at a mass error of 3.4).
+  const double p[13][3] = {
+      {0.004726126949168773, 0.062378801434312146, 0.9980413562852388},
+      {-0.04646146817129175, 0.04950437655707285, 0.9976926624352129},
+      {-0.012955531932740978, -0.013073334288819025, 0.9998306067144137},
+      {0.09455773316511899, 0.00784131713780941, 0.9954884975951346},
+      {-0.0021447814972339035, 0.036450601180862734, 0.9993331544514488},
+      {0.056253413860602355, -0.0015397199400052197, 0.9984153357653989},
+      {0.029352252875981796, -0.04860766599323087, 0.9983865684482113},
+      {-0.018332043516557935, -0.02189731700715015, 0.999592138668765},
+      {-0.06627941484592861, -0.07504668398758577, 0.9949748913365346},
+      {-0.08107209453765533, -0.011892516729359214, 0.9966372878500579},
+      {-0.00861984649936091, -0.01601423629726819, 0.9998346075637423},
+      {0.0034486805889675435, -0.06663047487237862, 0.9977717606850158},
+      {0, 0, -1}};
+  Points3 y(13, 3);
+  for (int i = 0; i < 13; ++i) y.row(i) = Eigen::RowVector3d(p[i][0], p[i][1], p[i][2]).normalized();
+  SemiDiscreteOtOptions o;
+  o.tolerance = 1e-9;
+  const auto R = solve_spherical_ot(y, VectorXd::Ones(13), o);
+  ASSERT_TRUE(R.status.ok) << R.status.message;
+  for (const auto& h : R.history) EXPECT_GT(h.min_cell_mass, 0);
+  // Recomputed at the returned weights: every cell 4π/13, the cells a partition of S².
+  const auto C = compute_spherical_power_cells(y, R.weights);
+  EXPECT_EQ(C.empty_cells, 0);
+  for (int i = 0; i < 13; ++i) EXPECT_NEAR(C.mass[i], 4 * M_PI / 13, 1e-9 * 4 * M_PI / 13);
+  EXPECT_LT(std::abs(C.mass.sum() - 4 * M_PI) / (4 * M_PI), 1e-12);
+  // Every cell area in [0, 4π] near the returned weights too (a weight moved by 1e-11).
+  for (int i = 0; i < 13; ++i) {
+    VectorXd w = R.weights;
+    w[i] += 1e-11;
+    const auto Ci = compute_spherical_power_cells(y, w);
+    EXPECT_EQ(Ci.empty_cells, 0);
+    EXPECT_LT(std::abs(Ci.mass.sum() - 4 * M_PI) / (4 * M_PI), 1e-12);
+  }
+}
+
 TEST(SphericalOt, InvalidInput) {
   Points3 y(2, 3);
   y << 0, 0, 1, 0, 0, 2;
