@@ -110,7 +110,6 @@ class BorderedLaplacian {
   Eigen::MatrixXd shifted_schur_;
 };
 
-
 /// Interior refinement of a planar circle map (the boundary loops stay on their circles).
 /// Candidates, the one with the smallest area-weighted QC and every face positively oriented
 /// wins (the discrete conformal layout itself is always a candidate):

@@ -62,34 +62,25 @@ PowerDiagram2 build_sphere_diagram(const Points3& y, const VectorXd& w, double o
   pts.emplace_back(WPoint3(K::Point_3(0, 0, 0), origin_weight), n);
   Rt3 rt;
   rt.insert(pts.begin(), pts.end());
-  std::vector<Rt3::Vertex_handle> vertex(n);
   Index visible = 0;
   for (auto v = rt.finite_vertices_begin(); v != rt.finite_vertices_end(); ++v)
     if (v->info() < n) {
       d.hidden[v->info()] = 0;
-      vertex[v->info()] = v;
       ++visible;
     }
   if (stop_if_hidden && visible < n) {
     d.seconds = seconds_since(t0);
     return d;
   }
-  // Neighbours per vertex from its incident cells (sorted per vertex: degrees are small);
-  // cheaper than the edge iterator, which circulates around every edge to visit it once,
-  // followed by a global sort of the edge list.
-  d.neighbors.reserve(8 * n);
-  std::vector<Rt3::Vertex_handle> adj;
-  for (Index i = 0; i < n; ++i) {
-    if (!d.hidden[i]) {
-      const auto first = static_cast<Index>(d.neighbors.size());
-      adj.clear();
-      rt.finite_adjacent_vertices(vertex[i], std::back_inserter(adj));
-      for (const auto& u : adj)
-        if (u->info() < n) d.neighbors.push_back(u->info());
-      std::sort(d.neighbors.begin() + first, d.neighbors.end());
-    }
-    d.offsets[i + 1] = static_cast<Index>(d.neighbors.size());
+  std::vector<std::pair<Index, Index>> edges;
+  edges.reserve(16 * n);
+  for (auto e = rt.finite_edges_begin(); e != rt.finite_edges_end(); ++e) {
+    const Index a = e->first->vertex(e->second)->info(), b = e->first->vertex(e->third)->info();
+    if (a >= n || b >= n) continue;
+    edges.emplace_back(a, b);
+    edges.emplace_back(b, a);
   }
+  detail::neighbors_from_edges(edges, n, d.offsets, d.neighbors);
   d.seconds = seconds_since(t0);
   return d;
 }
