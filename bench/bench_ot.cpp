@@ -196,9 +196,7 @@ int main(int argc, char** argv) {
     run["diagrams_built"] = R.diagrams;
     run["max_relative_error"] = R.max_relative_error;
     run["min_cell_mass_over_accepted_iterates"] = min_mass;
-    nlohmann::json hist = nlohmann::json::array();
-    for (const auto& h : R.history) hist.push_back({h.max_relative_error, h.step});
-    run["history_max_relative_error_and_step"] = hist;
+    run["history"] = ot_history_json(R.history);
     run["cholmod_factorizations"] = R.factorizations;
     run["preconditioned_cg_iterations"] = R.cg_iterations;
     run["multigrid_setups"] = R.multigrid_setups;
@@ -252,9 +250,7 @@ int main(int argc, char** argv) {
     run["cholmod_factorizations"] = R.factorizations;
     run["preconditioned_cg_iterations"] = R.cg_iterations;
     run["multigrid_setups"] = R.multigrid_setups;
-    nlohmann::json hist = nlohmann::json::array();
-    for (const auto& h : R.history) hist.push_back({h.max_relative_error, h.step, h.halvings});
-    run["history_max_relative_error_step_halvings"] = hist;
+    run["history"] = ot_history_json(R.history);
     run["peak_rss_mb"] = peak_rss_mb();
     std::cerr << "bench_ot: sphere n = " << n << ": " << R.iterations << " iterations, " << t_solve
               << " s, ratio " << t_solve / t_diag << "\n";

@@ -54,6 +54,20 @@ struct OtSolveTimes {
   double one_diagram = 0, one_diagram_cpu = 0, one_evaluation = 0;
 };
 
+/// The per-iteration history of an OT solve, one record per accepted iterate (the start
+/// first): max relative mass error, step length, halvings, CG iterations, seconds.
+template <class History>
+nlohmann::json ot_history_json(const History& history) {
+  nlohmann::json hist = nlohmann::json::array();
+  for (const auto& h : history)
+    hist.push_back({{"max_relative_error", h.max_relative_error},
+                    {"step", h.step},
+                    {"halvings", h.halvings},
+                    {"cg_iterations", h.cg_iterations},
+                    {"seconds", h.seconds}});
+  return hist;
+}
+
 /// The figures the OT benchmarks report for one Newton solve of n targets: R is a planar,
 /// spherical or ball OT result, `measure` the source measure its cell masses sum to.
 template <class Result>
@@ -65,9 +79,7 @@ nlohmann::json ot_run_json(int n, const Result& R, double measure, const OtSolve
   run["status"] = R.status.ok ? "ok" : R.status.message;
   run["iterations"] = R.iterations;
   run["start"] = R.start;
-  nlohmann::json hist = nlohmann::json::array();
-  for (const auto& h : R.history) hist.push_back({h.max_relative_error, h.step});
-  run["history_max_relative_error_and_step"] = hist;
+  run["history"] = ot_history_json(R.history);
   run["step_halvings"] = halvings;
   run["diagrams_built"] = R.diagrams;
   run["max_relative_error"] = R.max_relative_error;

@@ -158,6 +158,16 @@ class NewtonLinearSolver {
     return st;
   }
 
+  /// Multigrid: the V-cycle smooths with H on the finest level from now on (H must outlive
+  /// the solves that follow, up to the next retarget or refresh); the coarse levels stay
+  /// those of the matrix the hierarchy was built from. A stale hierarchy smoothing with the
+  /// current matrix needs 2–3× fewer CG iterations than one smoothing with its own (10⁶
+  /// planar targets: 202 → 88 over a solve), for one estimate of ρ(D⁻¹H) (5 products).
+  /// Cholesky: nothing to do (the factor is of one matrix).
+  void retarget(const SparseMatrix& H) {
+    if (multigrid_ && ready_) (void)amg_.retarget_finest(H);
+  }
+
   /// A multigrid solver whose CG failed on a fresh hierarchy falls back to Cholesky.
   void fall_back_to_cholesky() {
     multigrid_ = false;
@@ -250,7 +260,7 @@ decltype(auto) evaluate_weights(Evaluate& evaluate, const VectorXd& w, const Vec
 /// needs its residual only a decade below the tolerance, not at e²). Cholesky: the
 /// first system is factorized and solved exactly, later ones by CG preconditioned with the
 /// factor held; Multigrid: every system by CG preconditioned with the AMG hierarchy held
-/// (built from the first). The preconditioner is rebuilt from the current matrix when CG on
+/// (built from the first), its finest level smoothing with the current matrix. The preconditioner is rebuilt from the current matrix when CG on
 /// it takes more than 30 (Cholesky) or 40 (multigrid) iterations or, near the solution
 /// (e < 1), when the full step it gave is not admissible (then the step is recomputed:
 /// exactly, or by CG to θ/100, before any damping). `linear`, if given, keeps the
@@ -319,6 +329,7 @@ NewtonFigures damped_newton(const VectorXd& nu, VectorXd& w, Cells& cells, Evalu
     }
     if (it == opt.max_iterations) break;
     const auto t_lin = Clock::now();
+    const int cg_before = F.cg_iterations;
     SparseMatrix H = newton_matrix(cells, pin);
     // Σ(ν − μ) vanishes only up to rounding (the cells' total is μ(Ω) to ~1e-15 relative);
     // with the gauge pin that remainder would all land on the pinned cell and stall it, so it
@@ -334,6 +345,7 @@ NewtonFigures damped_newton(const VectorXd& nu, VectorXd& w, Cells& cells, Evalu
     bool solved = false;
     if (lin.ready()) {
       int cg_its = 0;
+      lin.retarget(H);
       solved = preconditioned_cg(H, rhs, lin, theta * nu, lin.max_stale_iterations(), delta,
                                  cg_its);
       F.cg_iterations += cg_its;
@@ -396,8 +408,8 @@ NewtonFigures damped_newton(const VectorXd& nu, VectorXd& w, Cells& cells, Evalu
       break;
     }
     ++F.iterations;
-    F.history.push_back(
-        {F.err.max_rel, F.err.l2, tau, halvings, F.err.min_mass, seconds_since(t_start)});
+    F.history.push_back({F.err.max_rel, F.err.l2, tau, halvings, F.err.min_mass,
+                         seconds_since(t_start), F.cg_iterations - cg_before});
   }
   if (w_low) *w_low = lo;
   return F;

@@ -99,6 +99,97 @@ void rows_apply(const RowView& A, const DenseBlock& x, DenseBlock& y, const Dens
   });
 }
 
+// A sparse row under construction: entries added by column, summed; the columns in the
+// order first touched (sorted when the row is emitted).
+class RowAccumulator {
+ public:
+  explicit RowAccumulator(Index cols) : value_(cols, 0.0), mark_(cols, 0) {}
+  void add(int c, double v) {
+    if (!mark_[c]) {
+      mark_[c] = 1;
+      touched_.push_back(c);
+      value_[c] = v;
+    } else {
+      value_[c] += v;
+    }
+  }
+  // Appends the row (columns ascending; exact zeros dropped when asked) and clears it.
+  void emit(std::vector<int>& cols, std::vector<double>& vals, bool drop_zeros) {
+    std::sort(touched_.begin(), touched_.end());
+    for (int c : touched_) {
+      if (!drop_zeros || value_[c] != 0) {
+        cols.push_back(c);
+        vals.push_back(value_[c]);
+      }
+      mark_[c] = 0;
+    }
+    touched_.clear();
+  }
+
+ private:
+  std::vector<double> value_;
+  std::vector<char> mark_;
+  std::vector<int> touched_;
+};
+
+// The rows × cols CSR matrix whose row i is what row(i, acc) adds to acc. Rows are computed
+// in parallel in fixed chunks (so the result does not depend on the thread count) and then
+// concatenated. `row` must be safe to call concurrently for different rows.
+template <class RowFn>
+Csr build_rows(Index rows, Index cols, bool drop_zeros, RowFn&& row) {
+  constexpr Index kChunk = 4096;
+  const Index chunks = (rows + kChunk - 1) / kChunk;
+  struct Chunk {
+    std::vector<int> lengths, cols;
+    std::vector<double> vals;
+  };
+  std::vector<Chunk> parts(static_cast<std::size_t>(chunks));
+  tbb::parallel_for(tbb::blocked_range<Index>(0, chunks, 1), [&](const tbb::blocked_range<Index>& r) {
+    RowAccumulator acc(cols);
+    for (Index c = r.begin(); c < r.end(); ++c) {
+      Chunk& part = parts[static_cast<std::size_t>(c)];
+      const Index b = c * kChunk, e = std::min(rows, b + kChunk);
+      part.lengths.reserve(static_cast<std::size_t>(e - b));
+      for (Index i = b; i < e; ++i) {
+        const std::size_t before = part.cols.size();
+        row(i, acc);
+        acc.emit(part.cols, part.vals, drop_zeros);
+        part.lengths.push_back(static_cast<int>(part.cols.size() - before));
+      }
+    }
+  });
+  std::vector<Index> start(static_cast<std::size_t>(chunks) + 1, 0);
+  for (Index c = 0; c < chunks; ++c)
+    start[c + 1] = start[c] + static_cast<Index>(parts[static_cast<std::size_t>(c)].cols.size());
+  Csr M(rows, cols);
+  M.resizeNonZeros(start[chunks]);
+  int* outer = M.outerIndexPtr();
+  outer[0] = 0;
+  tbb::parallel_for(tbb::blocked_range<Index>(0, chunks, 1), [&](const tbb::blocked_range<Index>& r) {
+    for (Index c = r.begin(); c < r.end(); ++c) {
+      const Chunk& part = parts[static_cast<std::size_t>(c)];
+      std::copy(part.cols.begin(), part.cols.end(), M.innerIndexPtr() + start[c]);
+      std::copy(part.vals.begin(), part.vals.end(), M.valuePtr() + start[c]);
+      Index at = start[c];
+      for (std::size_t k = 0; k < part.lengths.size(); ++k) {
+        at += part.lengths[k];
+        outer[c * kChunk + static_cast<Index>(k) + 1] = static_cast<int>(at);
+      }
+    }
+  });
+  return M;
+}
+
+// A · B for CSR matrices (Gustavson: row i of the product sums the rows of B that row i of A
+// selects), rows in parallel; sorted rows, explicit zeros kept.
+Csr multiply(const Csr& A, const Csr& B) {
+  return build_rows(A.rows(), B.cols(), false, [&](Index i, RowAccumulator& acc) {
+    for (Csr::InnerIterator a(A, i); a; ++a)
+      for (Csr::InnerIterator b(B, a.col()); b; ++b)
+        acc.add(static_cast<int>(b.col()), a.value() * b.value());
+  });
+}
+
 struct Level {
   Csr A;
   VectorXd inv_diag;
@@ -108,25 +199,31 @@ struct Level {
 
 // Upper estimate of the largest eigenvalue of D⁻¹A: 1.1 × the Rayleigh quotient after a few
 // power iterations, never above the Gershgorin bound max_i Σ_j |a_ij| / a_ii.
-double estimate_lambda(const Csr& A, const VectorXd& inv_diag) {
-  const Index n = static_cast<Index>(A.rows());
+// `start`, if given and of the right size, is the first vector (else a fixed pseudo-random
+// one); it receives the last iterate, a start for the estimate of a nearby matrix.
+double estimate_lambda(const RowView& A, const VectorXd& inv_diag, int iterations = 15,
+                       DenseBlock* start = nullptr) {
+  const Index n = A.rows;
   double gersh = 0;
   for (Index r = 0; r < n; ++r) {
     double s = 0;
-    for (Csr::InnerIterator it(A, r); it; ++it) s += std::abs(it.value());
+    for (int q = A.outer[r]; q < A.outer[r + 1]; ++q) s += std::abs(A.values[q]);
     gersh = std::max(gersh, s * inv_diag(r));
   }
   DenseBlock x(n, 1), y(n, 1);
-  std::uint64_t h = 0x9E3779B97F4A7C15ull;
-  for (Index i = 0; i < n; ++i) {  // deterministic pseudo-random start
-    h ^= h << 13, h ^= h >> 7, h ^= h << 17;
-    x(i, 0) = static_cast<double>(h % 2000003) / 2000003.0 - 0.5;
+  if (start && start->rows() == n && start->cols() == 1) {
+    x = *start;
+  } else {
+    std::uint64_t h = 0x9E3779B97F4A7C15ull;
+    for (Index i = 0; i < n; ++i) {  // deterministic pseudo-random start
+      h ^= h << 13, h ^= h >> 7, h ^= h << 17;
+      x(i, 0) = static_cast<double>(h % 2000003) / 2000003.0 - 0.5;
+    }
   }
   double rq = 0;
-  const RowView view = RowView::of(A);
   const VectorXd d = inv_diag.cwiseInverse();
-  for (int it = 0; it < 15; ++it) {
-    rows_apply(view, x, y, nullptr, nullptr, 0, 1);  // y = A x
+  for (int it = 0; it < iterations; ++it) {
+    rows_apply(A, x, y, nullptr, nullptr, 0, 1);  // y = A x
     const double xdx = (x.col(0).array().square() * d.array()).sum();
     if (!(xdx > 0)) break;
     rq = x.col(0).dot(y.col(0)) / xdx;
@@ -135,6 +232,7 @@ double estimate_lambda(const Csr& A, const VectorXd& inv_diag) {
     if (!(nx > 0)) break;
     x /= nx;
   }
+  if (start) start->swap(x);
   return std::min(gersh, 1.1 * rq > 0 ? 1.1 * rq : gersh);
 }
 
@@ -189,39 +287,17 @@ std::vector<Index> aggregate(const Csr& A, const VectorXd& diag, double theta, I
 // that P, and the coarse stencils, stay narrow.
 Csr smoothed_prolongator(const Csr& A, const VectorXd& diag, double theta, double lambda,
                          const std::vector<Index>& agg, Index count) {
-  const Index n = static_cast<Index>(A.rows());
   const double w = (4.0 / 3.0) / lambda;
-  std::vector<Eigen::Triplet<double, int>> trip;
-  trip.reserve(static_cast<std::size_t>(A.nonZeros()));
-  std::vector<double> acc(count, 0.0);
-  std::vector<char> mark(count, 0);
-  std::vector<Index> touched;
-  auto add = [&](Index a, double v) {
-    if (!mark[a]) {
-      mark[a] = 1;
-      touched.push_back(a);
-    }
-    acc[a] += v;
-  };
-  for (Index i = 0; i < n; ++i) {
-    touched.clear();
+  return build_rows(A.rows(), count, true, [&](Index i, RowAccumulator& acc) {
     double dF = 0;
     for (Csr::InnerIterator it(A, i); it; ++it)
       if (!is_strong(i, it, diag, theta)) dF += it.value();  // the diagonal and the weak ones
     if (!(dF > 0)) dF = diag(i);
     const double s = w / dF;
-    add(agg[i], 1.0 - s * dF);
+    acc.add(static_cast<int>(agg[i]), 1.0 - s * dF);
     for (Csr::InnerIterator it(A, i); it; ++it)
-      if (is_strong(i, it, diag, theta)) add(agg[it.col()], -s * it.value());
-    for (Index a : touched) {
-      if (acc[a] != 0) trip.emplace_back(i, a, acc[a]);
-      acc[a] = 0;
-      mark[a] = 0;
-    }
-  }
-  Csr P(n, count);
-  P.setFromTriplets(trip.begin(), trip.end());
-  return P;
+      if (is_strong(i, it, diag, theta)) acc.add(static_cast<int>(agg[it.col()]), -s * it.value());
+  });
 }
 
 }  // namespace
@@ -236,24 +312,40 @@ struct AmgPreconditioner::Impl {
   AmgOptions options;
   AmgStats stats;
   bool ready = false;
+  // A finest matrix given by retarget_finest (not owned), its inverse diagonal and λ.
+  const SparseMatrix* finest = nullptr;
+  VectorXd finest_inv_diag;
+  double finest_lambda = 0;
+  DenseBlock finest_vector;  // the last power iterate for the finest level's λ
+
+  RowView rows_of(std::size_t l) const {
+    return l == 0 && finest ? RowView::of_symmetric(*finest) : RowView::of(levels[l].A);
+  }
+  const VectorXd& inv_diag_of(std::size_t l) const {
+    return l == 0 && finest ? finest_inv_diag : levels[l].inv_diag;
+  }
+  double lambda_of(std::size_t l) const {
+    return l == 0 && finest ? finest_lambda : levels[l].lambda;
+  }
 
   // Chebyshev smoothing of A x = f on level l (x = 0 on entry when zero_start).
-  void smooth(const Level& L, const DenseBlock& f, DenseBlock& x, bool zero_start) const {
-    const double b = L.lambda, a = L.lambda / options.smoother_ratio;
+  void smooth(std::size_t l, const DenseBlock& f, DenseBlock& x, bool zero_start) const {
+    const double b = lambda_of(l), a = b / options.smoother_ratio;
     const double theta = (b + a) / 2, delta = (b - a) / 2, sigma = theta / delta;
     double rho = 1 / sigma;
-    const RowView A = RowView::of(L.A);
+    const RowView A = rows_of(l);
+    const VectorXd& inv_diag = inv_diag_of(l);
     DenseBlock r, d;
     if (zero_start) {
-      r = L.inv_diag.asDiagonal() * f;
+      r = inv_diag.asDiagonal() * f;
       x = r / theta;
     } else {
-      rows_apply(A, x, r, &f, &L.inv_diag, 0, 0);
+      rows_apply(A, x, r, &f, &inv_diag, 0, 0);
       x += r / theta;
     }
     d = r / theta;  // the first step (x = d when zero_start)
     for (int k = 1; k < options.smoother_degree; ++k) {
-      rows_apply(A, x, r, &f, &L.inv_diag, 0, 0);  // r = D⁻¹(f − A x)
+      rows_apply(A, x, r, &f, &inv_diag, 0, 0);  // r = D⁻¹(f − A x)
       const double rho_new = 1 / (2 * sigma - rho);
       d = (rho_new * rho) * d + (2 * rho_new / delta) * r;
       x += d;
@@ -270,13 +362,13 @@ struct AmgPreconditioner::Impl {
       return;
     }
     const Level& L = levels[l];
-    smooth(L, f, x, true);
+    smooth(l, f, x, true);
     DenseBlock r, fc, xc;
-    rows_apply(RowView::of(L.A), x, r, &f, nullptr, 0, 0);  // r = f − A x
+    rows_apply(rows_of(l), x, r, &f, nullptr, 0, 0);  // r = f − A x
     rows_apply(RowView::of(L.R), r, fc, nullptr, nullptr, 0, 1);
     vcycle(l + 1, fc, xc);
     rows_apply(RowView::of(L.P), xc, x, nullptr, nullptr, 1, 1);  // x += P xc
-    smooth(L, f, x, false);
+    smooth(l, f, x, false);
   }
 };
 
@@ -313,14 +405,19 @@ Status AmgPreconditioner::compute(const SparseMatrix& A0, const AmgOptions& opti
   Csr A = Eigen::Map<const Csr>(src->rows(), src->cols(), src->nonZeros(), src->outerIndexPtr(),
                                 src->innerIndexPtr(), src->valuePtr());
   long long nnz0 = 0, nnz_sum = 0;
+  // Levels are filled in place and matrices swapped, never moved: Eigen 3.4's SparseMatrix
+  // has no move constructor, so a std::move copies it (and a growing vector of levels would
+  // copy every level again).
+  m.levels.reserve(static_cast<std::size_t>(std::max(1, options.max_levels)));
   for (;;) {
-    Level L;
+    const std::size_t depth = m.levels.size();
+    Level& L = m.levels.emplace_back();
     const Index n = static_cast<Index>(A.rows());
     const VectorXd diag = A.diagonal();
     for (Index i = 0; i < n; ++i)
       if (!(diag(i) > 0) || !std::isfinite(diag(i))) {
         std::ostringstream msg;
-        msg << "AMG: diagonal entry " << i << " of level " << m.levels.size() << " is "
+        msg << "AMG: diagonal entry " << i << " of level " << depth << " is "
             << diag(i) << " (an SPD matrix needs > 0)";
         return Status::failure(msg.str());
       }
@@ -329,16 +426,17 @@ Status AmgPreconditioner::compute(const SparseMatrix& A0, const AmgOptions& opti
     L.inv_diag = diag.cwiseInverse();
     m.stats.level_sizes.push_back(n);
     m.stats.level_nonzeros.push_back(A.nonZeros());
-    if (m.levels.empty()) nnz0 = A.nonZeros();
+    if (depth == 0) nnz0 = A.nonZeros();
     nnz_sum += A.nonZeros();
     bool last = n <= options.coarse_size ||
-                static_cast<int>(m.levels.size()) + 1 >= options.max_levels;
+                static_cast<int>(depth) + 1 >= options.max_levels;
     Index count = 0;
     double theta = 0;
     std::vector<Index> agg;
     if (!last) {
-      L.lambda = estimate_lambda(A, L.inv_diag);
-      theta = m.levels.empty() ? options.strength_threshold : options.coarse_strength_threshold;
+      L.lambda = estimate_lambda(RowView::of(A), L.inv_diag, 15,
+                                 depth == 0 ? &m.finest_vector : nullptr);
+      theta = depth == 0 ? options.strength_threshold : options.coarse_strength_threshold;
       agg = aggregate(A, diag, theta, count);
       last = count == 0 || count > n - n / 10;  // coarsening stalled: factor this level
     }
@@ -349,24 +447,42 @@ Status AmgPreconditioner::compute(const SparseMatrix& A0, const AmgOptions& opti
       const Status st = m.coarse.compute(Ac);
       if (!st.ok) return Status::failure("AMG: coarsest level (" + std::to_string(n) +
                                          " unknowns) did not factor: " + st.message);
-      L.A = std::move(A);
-      m.levels.push_back(std::move(L));
+      L.A.swap(A);
       break;
     }
     L.P = smoothed_prolongator(A, diag, theta, L.lambda, agg, count);
     L.R = Csr(L.P.transpose());
-    const Csr AP = A * L.P;
-    Csr Ac = L.R * AP;
+    const Csr AP = multiply(A, L.P);
+    Csr Ac = multiply(L.R, AP);
     const Csr Act = Csr(Ac.transpose());
     Ac = 0.5 * (Ac + Act);  // exactly symmetric
     Ac.makeCompressed();
-    L.A = std::move(A);
-    m.levels.push_back(std::move(L));
-    A = std::move(Ac);
+    L.A.swap(A);
+    A.swap(Ac);
   }
   m.stats.operator_complexity = static_cast<double>(nnz_sum) / static_cast<double>(nnz0);
   m.stats.setup_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   m.ready = true;
+  return Status::success();
+}
+
+Status AmgPreconditioner::retarget_finest(const SparseMatrix& A) {
+  Impl& m = *impl_;
+  m.finest = nullptr;  // back to the hierarchy's own matrix unless A passes the checks
+  if (!m.ready) return Status::failure("AMG: retarget_finest() before a successful compute()");
+  if (A.rows() != size() || A.cols() != size() || !A.isCompressed())
+    return Status::failure("AMG: retarget_finest() needs a compressed " +
+                           std::to_string(size()) + "x" + std::to_string(size()) + " matrix");
+  if (m.levels.size() < 2) return Status::failure("AMG: a one-level hierarchy cannot retarget");
+  const VectorXd diag = A.diagonal();
+  if (!(diag.array() > 0).all() || !diag.allFinite())
+    return Status::failure("AMG: retarget_finest() needs a positive finite diagonal");
+  m.finest = &A;
+  m.finest_inv_diag = diag.cwiseInverse();
+  // Five power iterations from the finest level's last iterate (the dominant mode of a
+  // nearby matrix) estimate λ about as well as fifteen from a random start.
+  m.finest_lambda = estimate_lambda(RowView::of_symmetric(A), m.finest_inv_diag, 5,
+                                    &m.finest_vector);
   return Status::success();
 }
 

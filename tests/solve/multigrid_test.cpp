@@ -122,6 +122,79 @@ TEST(Multigrid, VcycleIsSymmetricPositiveDefinite) {
   EXPECT_LE((mu0.col(0) - MU.col(2)).norm(), 1e-14 * MU.col(2).norm());
 }
 
+/// A diagonally dominant matrix on the pattern of A: off-diagonal entries −|a_ij|·f_ij with
+/// f_ij = f_ji drawn from [1/spread, spread] (spread 1: f = 1), the diagonal their row sum
+/// plus A's own excess over its off-diagonal row sum (the Dirichlet part). SPD.
+SparseMatrix reweighted(const SparseMatrix& A, double spread, unsigned seed) {
+  std::vector<Triplet> t;
+  VectorXd diag = VectorXd::Zero(A.rows()), excess = A.diagonal();
+  for (int c = 0; c < A.outerSize(); ++c)
+    for (SparseMatrix::InnerIterator it(A, c); it; ++it) {
+      const Index i = it.row(), j = c;
+      if (i == j) continue;
+      excess[i] -= std::abs(it.value());
+      // f from a hash of the unordered pair: symmetric by construction.
+      const std::uint64_t key = (static_cast<std::uint64_t>(std::min(i, j)) << 32) ^
+                                static_cast<std::uint64_t>(std::max(i, j)) ^ seed;
+      std::mt19937_64 rng(key);
+      const double u = std::uniform_real_distribution<double>(-1, 1)(rng);
+      const double v = std::abs(it.value()) * std::pow(spread, u);
+      t.emplace_back(i, j, -v);
+      diag[i] += v;
+    }
+  for (Index i = 0; i < A.rows(); ++i) t.emplace_back(i, i, diag[i] + std::max(0.0, excess[i]) + 1e-3 * diag[i]);
+  SparseMatrix B(A.rows(), A.cols());
+  B.setFromTriplets(t.begin(), t.end());
+  B.makeCompressed();
+  return B;
+}
+
+TEST(Multigrid, RetargetedFinestLevelPreconditionsANearbyMatrix) {
+  // The hierarchy of one matrix, then CG on another with the same unknowns (coefficients
+  // moved by up to 3× either way): smoothing with the new matrix on the finest level keeps
+  // the V-cycle a symmetric positive definite operator and beats the stale hierarchy.
+  const SparseMatrix L = dirichlet_ball_laplacian(10);
+  const SparseMatrix A1 = reweighted(L, 1, 0), A2 = reweighted(L, 3, 7);
+  AmgOptions ao;
+  ao.coarse_size = 60;
+  AmgPreconditioner amg;
+  ASSERT_TRUE(amg.compute(A1, ao).ok);
+  ASSERT_GE(amg.stats().level_sizes.size(), 3u);
+  const DenseBlock B = random_block(A2.rows(), 1, 4);
+  PcgOptions po{1e-10, 400};
+  DenseBlock Xs;
+  const PcgResult stale = solve_amg_pcg(A2, amg, B, Xs, po);
+  ASSERT_TRUE(stale.status.ok) << stale.status.message;
+
+  ASSERT_TRUE(amg.retarget_finest(A2).ok);
+  const DenseBlock U = random_block(A2.rows(), 3, 9);
+  DenseBlock MU;
+  amg.apply(U, MU);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_GT(U.col(i).dot(MU.col(i)), 0);
+    for (int j = 0; j < i; ++j) {
+      const double a = U.col(i).dot(MU.col(j)), b = U.col(j).dot(MU.col(i));
+      EXPECT_NEAR(a, b, 1e-12 * (std::abs(a) + std::abs(b))) << i << " " << j;
+    }
+  }
+  DenseBlock X;
+  const PcgResult r = solve_amg_pcg(A2, amg, B, X, po);
+  ASSERT_TRUE(r.status.ok) << r.status.message;
+  EXPECT_LE((A2 * VectorXd(X.col(0)) - VectorXd(B.col(0))).norm(), 1e-10 * B.col(0).norm());
+  EXPECT_LT(4 * r.iterations, 3 * stale.iterations) << "retargeted " << r.iterations << ", stale "
+                                            << stale.iterations;
+
+  // A matrix of another size is refused and the hierarchy's own finest matrix is back.
+  const SparseMatrix small = dirichlet_ball_laplacian(6);
+  const Status bad = amg.retarget_finest(small);
+  EXPECT_FALSE(bad.ok);
+  EXPECT_NE(bad.message.find("retarget_finest"), std::string::npos);
+  DenseBlock X1;
+  const PcgResult back = solve_amg_pcg(A2, amg, B, X1, po);
+  ASSERT_TRUE(back.status.ok);
+  EXPECT_EQ(back.iterations, stale.iterations);
+}
+
 TEST(Multigrid, BlockPcgMatchesColumnByColumnAndReportsFailures) {
   const SparseMatrix A = dirichlet_ball_laplacian(4);
   AmgPreconditioner amg;

@@ -57,6 +57,7 @@ struct OtIteration {
   int halvings = 0;
   double min_cell_mass = 0;
   double seconds = 0;             ///< since the start of the solve
+  int cg_iterations = 0;          ///< preconditioned CG iterations of this step's solves
 };
 
 /// The figures every 3D-embedded solve (sphere, ball) returns: weights, cells' masses,

@@ -76,6 +76,12 @@ class AmgPreconditioner {
   const AmgStats& stats() const;
   /// z = one V-cycle applied to each column of r (r: size() rows, any number of columns).
   void apply(const DenseBlock& r, DenseBlock& z) const;
+  /// Makes the V-cycle smooth with A (symmetric, stored in full, compressed, size() rows, any
+  /// pattern) on the finest level while the coarse levels stay: a preconditioner for a matrix
+  /// near the one the hierarchy was built from, at the cost of one estimate of ρ(D⁻¹A) (the
+  /// V-cycle stays symmetric, so it is still a valid CG preconditioner). A is not copied: it
+  /// must outlive every apply() until the next compute(). Fails on a hierarchy of one level.
+  Status retarget_finest(const SparseMatrix& A);
 
  private:
   struct Impl;
