@@ -251,6 +251,10 @@ CommandAction make_volume(CLI::App& app, const GlobalOptions& global) {
       TetrahedralizeResult tr = tetrahedralize(*s, to);
       tet_json = {{"command", tr.command}, {"surface_vertices", tr.surface_vertices},
                   {"steiner_vertices", tr.steiner_vertices}, {"reordered", tr.reordered},
+                  {"split_spanning_edges",
+                   {{"edges", tr.split.split_edges},
+                    {"passes", tr.split.passes},
+                    {"boundary_only_tets_left", tr.split.boundary_only_tets}}},
                   {"self_intersection_repair",
                    {{"enabled", to.repair_self_intersections},
                     {"initial_pairs", tr.repair.initial_pairs},

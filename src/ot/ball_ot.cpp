@@ -54,8 +54,11 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // halvings; each stage asks every cell to change its mass by at most a factor (starting at
 // kContinuationFactor, squared after a stage whose Newton steps were all taken in full,
 // square-rooted after a failed one), is
-// solved to kStageTolerance in at most kStageIterations iterations of kStageHalvings
-// halvings; the last stage (the wanted masses) to the caller's tolerance and limits.
+// solved to kStageTolerance in at most kStageIterations iterations; the last stage (the
+// wanted masses) to the caller's tolerance and iteration limit. Every stage, the last
+// included, takes at most kStageHalvings halvings: a stage that cannot step within them
+// fails at once and the next one asks for less (a last stage allowed 40 halvings, each a
+// full 3D diagram, spent most of a 40-minute solve on bunny00 failing).
 constexpr int kDirectHalvings = 12;
 constexpr double kContinuationFactor = 4, kMaxContinuationFactor = 1e8;
 constexpr double kStageTolerance = 0.25;
@@ -354,8 +357,24 @@ void solve_ball_sorted(const Points3& targets, const VectorXd& masses,
   direct.max_step_halvings = std::min(opt.max_step_halvings, kDirectHalvings);
   // One preconditioner (factor or AMG hierarchy) for the direct run and every stage.
   detail::NewtonLinearSolver linear;
+  // The record of one Newton run that started `t0` with `diagrams0` diagrams built.
+  auto record = [&](const detail::NewtonFigures& G, double factor, double spread, double alpha,
+                    int diagrams0, Clock::time_point t0) {
+    BallOtStage st;
+    st.factor = factor, st.spread = spread, st.alpha = alpha;
+    st.iterations = G.iterations;
+    for (std::size_t k = 1; k < G.history.size(); ++k) st.halvings += G.history[k].halvings;
+    st.diagrams = R.diagrams - diagrams0;
+    st.max_relative_error = detail::mass_errors(cells.mass, nu).max_rel;
+    st.seconds = seconds_since(t0);
+    st.status = G.status.ok ? "ok" : G.status.message;
+    R.stages.push_back(st);
+  };
+  int diagrams0 = R.diagrams;
+  auto t0 = Clock::now();
   detail::NewtonFigures F =
       detail::damped_newton(nu, w, cells, evaluate_trial, direct, t_start, nullptr, &linear);
+  record(F, 0, 0, 1, diagrams0, t0);
   detail::NewtonFigures total = F;
   const bool stalled = !F.status.ok && F.status.message.rfind("no admissible", 0) == 0;
   if (stalled && opt.max_step_halvings > kDirectHalvings) {
@@ -378,9 +397,11 @@ void solve_ball_sorted(const Points3& targets, const VectorXd& masses,
       SemiDiscreteOtOptions so = opt;
       so.tolerance = last ? opt.tolerance : kStageTolerance;
       so.max_iterations = last ? std::max(remaining, 1) : std::min(remaining, kStageIterations);
-      so.max_step_halvings = last ? opt.max_step_halvings : kStageHalvings;
+      so.max_step_halvings = kStageHalvings;
       VectorXd ws = w;
       BallPowerCells cs = cells;
+      diagrams0 = R.diagrams;
+      t0 = Clock::now();
       detail::NewtonFigures G =
           detail::damped_newton(nu_s, ws, cs, evaluate_trial, so, t_start, nullptr, &linear);
       ++R.continuation_stages;
@@ -391,6 +412,7 @@ void solve_ball_sorted(const Points3& targets, const VectorXd& masses,
         w = std::move(ws);
         cells = std::move(cs);
       }
+      record(G, factor, spread, alpha, diagrams0, t0);
       if (G.status.ok && last) {
         total.status = G.status;
         total.err = G.err;

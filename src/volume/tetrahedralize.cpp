@@ -333,8 +333,9 @@ TetrahedralizeResult tetrahedralize(const SurfaceMesh& surface,
                      " triangles) is not the input surface (" + std::to_string(want.size()) +
                      " triangles); the surface was not preserved" + context);
 
+  if (options.split_spanning_edges) result.split = split_boundary_spanning_edges(mesh);
   result.surface_vertices = n;
-  result.steiner_vertices = m - n;
+  result.steiner_vertices = mesh.num_vertices() - n;
   result.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return result;

@@ -847,6 +847,12 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
     // armadillo such a failing continuation cost more than the first solve.
     if (s > 0) oto.max_step_halvings = std::min(options.ot.max_step_halvings, 12);
     const BallOtResult ot = solve_ball_ot(targets, nu, oto);
+    R.ot_attempts.push_back({s > 0 ? "correction " + std::to_string(s)
+                             : relax_attempts == 0
+                                 ? std::string("harmonic image")
+                                 : "relaxed (" + std::to_string(R.relaxed_target_sweeps) + " sweeps)",
+                             ot.iterations, ot.diagrams, ot.max_relative_error, ot.seconds,
+                             ot.status.ok ? std::string("ok") : ot.status.message, ot.stages});
     if (s == 0) first_iterations = ot.iterations;
     ++R.ot_solves;
     R.ot_iterations += ot.iterations;

@@ -15,6 +15,27 @@ nlohmann::json volume_preserving_report_json(const VolumePreservingResult& p,
                       {"ot_max_relative_error", st.ot_max_relative_error},
                       {"ot_iterations", st.ot_iterations},
                       {"seconds", st.seconds}});
+  nlohmann::json attempts = nlohmann::json::array();
+  for (const VolumeOtAttempt& a : p.ot_attempts) {
+    nlohmann::json runs = nlohmann::json::array();
+    for (const BallOtStage& st : a.stages)
+      runs.push_back({{"factor", st.factor},
+                      {"spread", st.spread},
+                      {"alpha", st.alpha},
+                      {"iterations", st.iterations},
+                      {"halvings", st.halvings},
+                      {"diagrams", st.diagrams},
+                      {"max_relative_error", st.max_relative_error},
+                      {"seconds", st.seconds},
+                      {"status", st.status}});
+    attempts.push_back({{"targets", a.targets},
+                        {"iterations", a.iterations},
+                        {"diagrams", a.diagrams},
+                        {"max_relative_error", a.max_relative_error},
+                        {"seconds", a.seconds},
+                        {"status", a.status},
+                        {"newton_runs", runs}});
+  }
   const auto lv = [](double mean, double sd) { return nlohmann::json{{"mean", mean}, {"sd", sd}}; };
   nlohmann::json shares = nlohmann::json::array();
   for (const ImportanceGroupShare& g : p.importance_shares)
@@ -35,7 +56,8 @@ nlohmann::json volume_preserving_report_json(const VolumePreservingResult& p,
             {"start", p.ot_start},
             {"relaxed_target_sweeps", p.relaxed_target_sweeps},
             {"continuation_stages", p.ot_continuation_stages},
-            {"seconds", p.ot_seconds}}},
+            {"seconds", p.ot_seconds},
+            {"attempts", attempts}}},
           {"log_volume",
            {{"harmonic", lv(p.log_volume_harmonic, p.log_volume_harmonic_sd)},
             {"ot", lv(p.log_volume_ot, p.log_volume_ot_sd)},

@@ -73,11 +73,24 @@ struct BallPowerCells {
 /// volume to ~1e-10 relative or better, one below ~1e-16 may come out empty). Throws InputError for mismatched sizes or non-finite coordinates/weights.
 BallPowerCells compute_ball_power_cells(const Points3& y, const VectorXd& weights);
 
+/// One run of damped Newton inside solve_ball_ot: the direct run (factor 0) or a stage of
+/// the mass continuation, with what it asked for and what it cost.
+struct BallOtStage {
+  double factor = 0;  ///< most a cell's wanted mass may change by (0: the direct run)
+  double spread = 0;  ///< max_i |log(νᵢ / μᵢ)| at the stage's start (μ: the cells reached)
+  double alpha = 1;   ///< ν_s ∝ μ^(1−α) ν^α; 1 for the direct run and the last stage
+  int iterations = 0, halvings = 0, diagrams = 0;
+  double max_relative_error = 0;  ///< against ν (the wanted masses) at the stage's end
+  double seconds = 0;
+  std::string status;  ///< "ok" or the Newton loop's failure
+};
+
 /// start: "voronoi", "scaled voronoi (s = …)" or "given" (+ " + mass continuation").
 struct BallOtResult : OtResult3 {
   /// Parts of linear_seconds spent in CHOLMOD (the rest: assembly, AMG setups, CG).
   double analyze_seconds = 0, factorize_seconds = 0;
   int continuation_stages = 0;  ///< stages of the mass continuation (0 = direct Newton)
+  std::vector<BallOtStage> stages;  ///< the direct run, then every continuation stage
 };
 
 /// Uniform measure on B³ to Σ νᵢ δ_{yᵢ}; masses scaled to total 4π/3 (the scale reported).
@@ -103,8 +116,8 @@ struct BallOtResult : OtResult3 {
 /// wanted mass changes by more than a factor f (f = 4 at first, squared up to 1e8 after a
 /// stage whose Newton steps were all taken in full, square-rooted after one that failed), each
 /// solved by the same damped Newton warm-started from the previous weights to 25 % (the last,
-/// ν itself, to
-/// options.tolerance). Every accepted iterate has non-empty cells, so the cells never
+/// ν itself, to options.tolerance), each with at most 10 step halvings. `stages` records the
+/// direct run and every stage (factor, spread, iterations, halvings, diagrams, seconds). Every accepted iterate has non-empty cells, so the cells never
 /// collapse; `continuation_stages` counts the stages, `start` ends in " + mass continuation",
 /// `iterations` and `history` include all stages (errors in a stage's history entries are
 /// against that stage's masses). Options.max_step_halvings ≤ 12 disables the continuation.

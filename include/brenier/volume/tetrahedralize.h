@@ -11,7 +11,8 @@
 // Result: the surface's n vertices come first, in the surface's order and with their exact
 // input coordinates (the repaired ones when a self-intersection was repaired, see below) (TetGen's printed coordinates are checked to be within 1e-9·max(1, max|x|)
 // of the input and then replaced by the input values); when TetGen reorders them, the output
-// is permuted back. Interior (Steiner) vertices follow. Tets are positively oriented
+// is permuted back. Interior (Steiner) vertices follow: TetGen's, then the midpoints of the
+// split spanning edges (split_spanning_edges). Tets are positively oriented
 // (det[v1−v0, v2−v0, v3−v0] > 0; TetGen's are swapped where needed). The boundary surface of
 // the result is checked to be exactly the input triangles (as vertex sets).
 //
@@ -39,6 +40,7 @@
 #include "brenier/check/self_intersections.h"
 #include "brenier/mesh/surface_mesh.h"
 #include "brenier/mesh/tet_mesh.h"
+#include "brenier/mesh/tet_refine.h"
 
 namespace brenier {
 
@@ -51,12 +53,17 @@ struct TetrahedralizeOptions {
   bool check_self_intersections = true;   ///< exact check before TetGen runs
   bool repair_self_intersections = true;  ///< repair them (see above) instead of failing
   SelfIntersectionRepairOptions repair;
+  /// Splits the interior edges between two surface vertices at their midpoints afterwards
+  /// (tet_refine.h), so that no tet has all four vertices on the surface unless all its edges
+  /// are surface edges: maps with a prescribed boundary can then move every such tet.
+  bool split_spanning_edges = true;
 };
 
 struct TetrahedralizeResult {
   TetMesh mesh;
   Index surface_vertices = 0;    ///< the first surface_vertices of mesh.V are the input's
   Index steiner_vertices = 0;    ///< added inside (mesh.V.rows() − surface_vertices)
+  SpanningEdgeSplit split;       ///< the spanning-edge splits (their midpoints are Steiner)
   bool reordered = false;        ///< TetGen returned the surface vertices in another order
   Index flipped_tets = 0;        ///< tets whose orientation was swapped to positive
   std::string command;           ///< the command line that ran

@@ -107,6 +107,7 @@
 
 #include "brenier/core/types.h"
 #include "brenier/mesh/tet_mesh.h"
+#include "brenier/ot/ball_ot.h"
 #include "brenier/ot/semi_discrete_ot.h"
 #include "brenier/untangle/untangle.h"
 #include "brenier/volume/boundary_map.h"
@@ -207,6 +208,15 @@ struct VolumePreservingStage {
   double seconds = 0;
 };
 
+/// One OT solve of the pipeline, kept or not: to which targets, and how it went.
+struct VolumeOtAttempt {
+  std::string targets;  ///< "harmonic image", "relaxed (k sweeps)", "correction k"
+  int iterations = 0, diagrams = 0;
+  double max_relative_error = 0, seconds = 0;
+  std::string status;   ///< "ok" or the solver's failure
+  std::vector<BallOtStage> stages;  ///< the direct Newton run, then the continuation's stages
+};
+
 struct VolumePreservingResult {
   BoundaryMap boundary;    ///< the Dirichlet data of the harmonic map
   Points3 harmonic_image;  ///< n×3, F(vᵢ)
@@ -229,6 +239,7 @@ struct VolumePreservingResult {
   /// > 0 when the OT could not start or converge from the harmonic image (crowding) and its
   /// targets were relaxed by this many uniform-Laplacian sweeps (a warning says so).
   int relaxed_target_sweeps = 0;
+  std::vector<VolumeOtAttempt> ot_attempts;  ///< every OT solve, in order
 
   // repair
   Index inverted_before_repair = 0;  ///< inverted tets of the kept OT map
