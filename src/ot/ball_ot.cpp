@@ -425,7 +425,10 @@ void solve_ball_sorted(const Points3& targets, const VectorXd& masses,
           if (G.history[k].halvings > 0) full_steps = false;
         if (full_steps) factor = std::min(factor * factor, kMaxContinuationFactor);
       } else {
-        factor = std::sqrt(factor);
+        // Ask for less than this stage did: a stage with α = 1 asked for the spread only, so
+        // a smaller factor that still exceeds exp(spread) would repeat it (on bunny00 nine
+        // repeats of a last stage stuck at 1.1e-6, 12 diagrams each).
+        factor = std::sqrt(std::min(factor, std::exp(spread)));
       }
       total.err = detail::mass_errors(cells.mass, nu);
       if (factor < 1.01 || remaining <= 0 || R.continuation_stages >= kMaxStages) {
