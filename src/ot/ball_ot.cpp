@@ -183,8 +183,10 @@ PowerDiagram3 build_power_diagram_3(const Points3& sites, const VectorXd& weight
 namespace {
 
 /// The cells of the diagram D of (y, w) clipped to B³ and integrated (see
-/// compute_ball_power_cells).
-BallPowerCells integrate_ball_cells(const Points3& y, const VectorXd& w, PowerDiagram3&& diagram) {
+/// compute_ball_power_cells). lo: the low-order parts of the weights (null = zero), used in
+/// the planes' offsets (damped_newton.h: targets 1e-8 apart need them to reach 1e-6).
+BallPowerCells integrate_ball_cells(const Points3& y, const VectorXd& w, const double* lo,
+                                    PowerDiagram3&& diagram) {
   const Index n = y.rows();
   BallPowerCells R;
   R.diagram = std::move(diagram);
@@ -201,7 +203,10 @@ BallPowerCells integrate_ball_cells(const Points3& y, const VectorXd& w, PowerDi
     for (Index i = range.begin(); i != range.end(); ++i) {
       if (D.hidden[i]) continue;
       const Vector3d yi = y.row(i).transpose();
-      // Half-spaces 2x·(yⱼ − yᵢ) ≤ |yⱼ|² − |yᵢ|² − (wⱼ − wᵢ), as n·x ≤ d with |n| = 1.
+      // Half-spaces 2x·(yⱼ − yᵢ) ≤ |yⱼ|² − |yᵢ|² − (wⱼ − wᵢ), as n·x ≤ d with |n| = 1. The
+      // offset from yᵢ, (|a|² + wᵢ − wⱼ)/(2|a|) with a = yⱼ − yᵢ, is computed from a itself:
+      // the difference of the squared norms has an absolute error of ~1e-16, which the
+      // division by |a| turns into a plane shift of 1e-8 for targets 1e-8 apart.
       S.planes.clear();
       bool empty = false;
       for (Index k = D.offsets[i]; k < D.offsets[i + 1] && !empty; ++k) {
@@ -210,14 +215,16 @@ BallPowerCells integrate_ball_cells(const Points3& y, const VectorXd& w, PowerDi
         const Vector3d a = yj - yi;
         const double la = a.norm();
         if (!(la > 0)) continue;
-        const double dd = 0.5 * (yj.squaredNorm() - yi.squaredNorm() - (w[j] - w[i])) / la;
+        const double dw = lo ? (w[i] - w[j]) + (lo[i] - lo[j]) : w[i] - w[j];
+        const double key = 0.5 * (la * la + dw) / la;
+        const Vector3d nn = a / la;
+        const double dd = key + nn.dot(yi);
         if (dd >= 1) continue;  // the whole ball is on the inner side
         if (dd <= -1) {         // none of it is
           empty = true;
           break;
         }
-        const Vector3d nn = a / la;
-        S.planes.push_back({nn, dd, dd - nn.dot(yi), k});
+        S.planes.push_back({nn, dd, key, k});
       }
       if (empty) continue;
       // The nearest planes first: the polyhedron shrinks to the cell after a few cuts.
@@ -269,7 +276,7 @@ BallPowerCells compute_ball_power_cells(const Points3& y, const VectorXd& w) {
         !std::isfinite(w[i]))
       throw InputError("compute_ball_power_cells: site " + std::to_string(i) +
                        " has a non-finite coordinate or weight");
-  return integrate_ball_cells(y, w, build_power_diagram_3(y, w));
+  return integrate_ball_cells(y, w, nullptr, build_power_diagram_3(y, w));
 }
 
 namespace {
@@ -298,7 +305,8 @@ void solve_ball_sorted(const Points3& targets, const VectorXd& masses,
   const VectorXd nu = masses * R.mass_scale;
   R.target_mass = nu;
   auto evaluate = [&](const VectorXd& ww) {
-    BallPowerCells c = integrate_ball_cells(targets, ww, build_power_diagram_3(targets, ww, true));
+    BallPowerCells c =
+        integrate_ball_cells(targets, ww, nullptr, build_power_diagram_3(targets, ww, true));
     R.diagram_seconds += c.diagram_seconds;
     R.integration_seconds += c.integration_seconds;
     ++R.diagrams;
@@ -306,7 +314,7 @@ void solve_ball_sorted(const Points3& targets, const VectorXd& masses,
   };
   // Trial weights of the line search: a diagram with hidden sites has empty cells and is
   // rejected whatever its integrals, so they are only computed for diagrams without.
-  auto evaluate_trial = [&](const VectorXd& ww) {
+  auto evaluate_trial = [&](const VectorXd& ww, const VectorXd& lo) {
     PowerDiagram3 d = build_power_diagram_3(targets, ww, true);
     R.diagram_seconds += d.seconds;
     ++R.diagrams;
@@ -318,7 +326,7 @@ void solve_ball_sorted(const Points3& targets, const VectorXd& masses,
       c.empty_cells = static_cast<Index>(hidden);
       return c;
     }
-    BallPowerCells c = integrate_ball_cells(targets, ww, std::move(d));
+    BallPowerCells c = integrate_ball_cells(targets, ww, lo.data(), std::move(d));
     R.integration_seconds += c.integration_seconds;
     return c;
   };
@@ -372,8 +380,10 @@ void solve_ball_sorted(const Points3& targets, const VectorXd& masses,
   };
   int diagrams0 = R.diagrams;
   auto t0 = Clock::now();
+  // Weights in compensated form (w + w_low), carried through every stage.
+  VectorXd w_low = VectorXd::Zero(n);
   detail::NewtonFigures F =
-      detail::damped_newton(nu, w, cells, evaluate_trial, direct, t_start, nullptr, &linear);
+      detail::damped_newton(nu, w, cells, evaluate_trial, direct, t_start, &w_low, &linear);
   record(F, 0, 0, 1, diagrams0, t0);
   detail::NewtonFigures total = F;
   const bool stalled = !F.status.ok && F.status.message.rfind("no admissible", 0) == 0;
@@ -398,18 +408,19 @@ void solve_ball_sorted(const Points3& targets, const VectorXd& masses,
       so.tolerance = last ? opt.tolerance : kStageTolerance;
       so.max_iterations = last ? std::max(remaining, 1) : std::min(remaining, kStageIterations);
       so.max_step_halvings = kStageHalvings;
-      VectorXd ws = w;
+      VectorXd ws = w, los = w_low;
       BallPowerCells cs = cells;
       diagrams0 = R.diagrams;
       t0 = Clock::now();
       detail::NewtonFigures G =
-          detail::damped_newton(nu_s, ws, cs, evaluate_trial, so, t_start, nullptr, &linear);
+          detail::damped_newton(nu_s, ws, cs, evaluate_trial, so, t_start, &los, &linear);
       ++R.continuation_stages;
       remaining -= G.iterations;
       detail::add_figures(total, G);
       // Any iterate the loop accepted has no empty cells: progress is kept either way.
       if (G.iterations > 0) {
         w = std::move(ws);
+        w_low = std::move(los);
         cells = std::move(cs);
       }
       record(G, factor, spread, alpha, diagrams0, t0);
@@ -441,6 +452,7 @@ void solve_ball_sorted(const Points3& targets, const VectorXd& masses,
     R.start += " + mass continuation";
   }
   detail::fill_result(R, w, cells, total, t_start);
+  R.weights_low = w_low;
 }
 
 }  // namespace
@@ -484,6 +496,7 @@ BallOtResult solve_ball_ot(const Points3& targets, const VectorXd& masses,
   detail::sort_problem(order, targets, masses, opt, y, m, o);
   solve_ball_sorted(y, m, o, t_start, R);
   detail::unsort_result(R, order);
+  detail::unsort_vector(R.weights_low, order);
   R.seconds = seconds_since(t_start);
   return R;
 }

@@ -561,7 +561,9 @@ SphericalPowerCells spherical_cells(const SphericalDomain& domain, const Points3
       for (Index k = D.offsets[i]; k < D.offsets[i + 1]; ++k) {
         const Index j = D.neighbors[k];
         const Vector3d yj = y.row(j).transpose();
-        add(yj - yi, 0.5 * (yj.squaredNorm() - yi.squaredNorm() + w[i] - w[j]), k);
+        // |yⱼ|² − |yᵢ|² as (yⱼ − yᵢ)·(yⱼ + yᵢ): accurate relative to |yⱼ − yᵢ| (add divides by it).
+        const Vector3d a = yj - yi;
+        add(a, 0.5 * (a.dot(yj + yi) + w[i] - w[j]), k);
       }
       // Most restrictive first: the region shrinks to the cell after a few clips. The origin's
       // cap last: wide (it only keeps the origin's region off the sphere), it rarely cuts a

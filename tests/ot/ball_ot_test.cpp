@@ -440,6 +440,34 @@ TEST(BallOt, CrowdedClusterByMassContinuation) {
   EXPECT_EQ(D.continuation_stages, 0);
 }
 
+TEST(BallOt, TargetsTenBillionthApartReachTheTolerance) {
+  // Two targets 1e-10 apart among 300: the bisector between them moves by Δw / (2·1e-10), so
+  // plane offsets taken as differences of squared norms (absolute error ~1e-16) or weights
+  // rounded to plain doubles shift it by ~1e-6 (without both, this solve stalls).
+  std::mt19937 rng(5);
+  const int n = 300;
+  Points3 y = random_in_ball(n, 0.9, rng);
+  y.row(1) = y.row(0) + Eigen::RowVector3d(1e-10, 0, 0);
+  std::uniform_real_distribution<double> U(0.5, 1.5);
+  VectorXd nu(n);
+  for (Index i = 0; i < n; ++i) nu[i] = U(rng);
+  nu[1] = 0.5 * nu[0];  // unequal: the bisector must sit off the pair's midpoint
+  SemiDiscreteOtOptions o;
+  o.tolerance = 1e-9;
+  const auto R = solve_ball_ot(y, nu, o);
+  ASSERT_TRUE(R.status.ok) << R.status.message;
+  EXPECT_LE(R.max_relative_error, 1e-9);
+  ASSERT_EQ(R.weights_low.size(), n);
+  const VectorXd target = nu * R.mass_scale;
+  EXPECT_LE(std::abs(R.cell_mass[1] - target[1]) / target[1], 1e-9);
+  EXPECT_LT(std::abs(R.cell_mass.sum() - kBall) / kBall, 1e-12);
+  // Recomputed at the plain weights: every cell but the pair's to 1e-9; the pair's sum too
+  // (it does not depend on the bisector between them).
+  const auto C = compute_ball_power_cells(y, R.weights);
+  for (Index i = 2; i < n; ++i) EXPECT_LE(std::abs(C.mass[i] - target[i]) / target[i], 1e-9) << i;
+  EXPECT_LE(std::abs(C.mass[0] + C.mass[1] - target[0] - target[1]) / (target[0] + target[1]), 1e-9);
+}
+
 TEST(BallOt, RefusesBadInput) {
   Points3 y(3, 3);
   y << 0.1, 0.2, 0.3, -0.2, 0, 0.1, 0.1, 0.2, 0.3;

@@ -90,6 +90,10 @@ struct BallOtResult : OtResult3 {
   /// Parts of linear_seconds spent in CHOLMOD (the rest: assembly, AMG setups, CG).
   double analyze_seconds = 0, factorize_seconds = 0;
   int continuation_stages = 0;  ///< stages of the mass continuation (0 = direct Newton)
+  /// Low-order parts of the weights (weights + weights_low is the solution, |weights_low| ≤
+  /// ½ ulp); the cells reported are those of the compensated weights, which differ from
+  /// those of `weights` alone only for targets closer than ~1e-6. Empty when no Newton ran.
+  VectorXd weights_low;
   std::vector<BallOtStage> stages;  ///< the direct run, then every continuation stage
 };
 
