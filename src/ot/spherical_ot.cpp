@@ -482,12 +482,109 @@ CellSums integrate_on_mesh(const Region& cell, double cell_area, Index i,
   return total;
 }
 
+/// Cuts the cell of target i out of S² into Rg: the constraints of the neighbours
+/// nbr[0 .. count) (circle tags slot0 + k) most restrictive first, then, when `origin` is
+/// set, the origin's cap (weight W0). Returns false when one constraint alone leaves nothing;
+/// `by_neighbour` then says whether a neighbour's did. `origin_applied`: the origin's cap
+/// was clipped (a cell it empties may get measure at a lower origin weight).
+bool cut_cell(const Points3& y, const VectorXd& w, Index i, const Index* nbr, Index count,
+              Index slot0, bool origin, double W0, Scratch& S, Region& Rg, bool& by_neighbour,
+              bool& origin_applied) {
+  const Vector3d yi = y.row(i).transpose();
+  S.circles.clear();
+  bool empty = false;
+  by_neighbour = false;
+  origin_applied = false;
+  auto add = [&](const Vector3d& a, double b, Index tag) {
+    // half-space ⟨x, a⟩ ≤ b  ⇔  ⟨x, −a/|a|⟩ ≥ −b/|a|
+    const double la = a.norm();
+    if (!(la > 0)) return;
+    const double c = -b / la;
+    if (c <= -1) return;  // the whole sphere satisfies it
+    if (c >= 1) {
+      empty = true;
+      if (tag != kOriginTag) by_neighbour = true;
+      return;
+    }
+    S.circles.push_back({-a / la, c, std::sqrt((1 - c) * (1 + c)), tag, 1 / (2 * la)});
+  };
+  for (Index k = 0; k < count; ++k) {
+    const Index j = nbr[k];
+    const Vector3d yj = y.row(j).transpose();
+    // |yⱼ|² − |yᵢ|² as (yⱼ − yᵢ)·(yⱼ + yᵢ): accurate relative to |yⱼ − yᵢ| (add divides by it).
+    const Vector3d a = yj - yi;
+    add(a, 0.5 * (a.dot(yj + yi) + w[i] - w[j]), slot0 + k);
+  }
+  // Most restrictive first: the region shrinks to the cell after a few clips. The origin's
+  // cap last: wide (it only keeps the origin's region off the sphere), it rarely cuts a
+  // cell, and a cell emptied before it is empty whatever the origin's weight.
+  std::sort(S.circles.begin(), S.circles.end(),
+            [](const Circ& a, const Circ& b) { return a.c > b.c; });
+  if (origin) add(-yi, 0.5 * (-yi.squaredNorm() + w[i] - W0), kOriginTag);
+  if (empty) return false;
+  Rg.state = Region::Sphere;
+  Rg.clear();
+  for (int q = 0; q < static_cast<int>(S.circles.size()) && Rg.state != Region::Empty; ++q) {
+    clip(Rg, q, S);
+    origin_applied |= S.circles[q].tag == kOriginTag;
+  }
+  return true;
+}
+
+/// What a Newton trial's screen needs: the neighbour lists, weights and masses of the last
+/// diagram integrated in full (the accepted iterate, or a trial rejected for its masses).
+struct SphereScreen {
+  std::vector<Index> offsets, neighbors;
+  VectorXd w, mass;
+  bool ready() const { return !offsets.empty(); }
+};
+
+/// Whether the trial weights w certainly empty a cell, judged without a diagram: the cells
+/// most at risk (the largest inward shift of a bisector, (Δwⱼ − Δwᵢ)/(2|yᵢ − yⱼ|) with Δ
+/// against the screen's weights, over the cell's radius) are cut by their old neighbours'
+/// constraints at w. The true cell lies inside what any subset of the other targets leaves,
+/// so an empty cut proves an empty cell; a screen that finds none proves nothing.
+bool screen_finds_empty_cell(const SphereScreen& sc, const Points3& y, const VectorXd& w) {
+  const Index n = y.rows();
+  std::vector<std::pair<double, Index>> risk;
+  risk.reserve(static_cast<std::size_t>(n));
+  for (Index i = 0; i < n; ++i) {
+    const double dwi = w[i] - sc.w[i];
+    double worst = 0;
+    for (Index k = sc.offsets[i]; k < sc.offsets[i + 1]; ++k) {
+      const Index j = sc.neighbors[k];
+      const double d = (y.row(i) - y.row(j)).norm();
+      if (d > 0) worst = std::max(worst, ((w[j] - sc.w[j]) - dwi) / (2 * d));
+    }
+    const double r = std::sqrt(std::max(sc.mass[i], 1e-300) / M_PI);
+    risk.emplace_back(-worst / r, i);
+  }
+  const std::size_t K = std::min<std::size_t>(risk.size(), std::max<std::size_t>(64, n / 100));
+  std::partial_sort(risk.begin(), risk.begin() + static_cast<std::ptrdiff_t>(K), risk.end());
+  Scratch S;
+  Region Rg;
+  for (std::size_t q = 0; q < K; ++q) {
+    if (!(risk[q].first < 0)) break;  // no bisector moves inward: nothing shrinks
+    const Index i = risk[q].second;
+    bool by_neighbour = false, origin_applied = false;
+    if (!cut_cell(y, w, i, sc.neighbors.data() + sc.offsets[i], sc.offsets[i + 1] - sc.offsets[i],
+                  0, false, 0, S, Rg, by_neighbour, origin_applied))
+      return true;  // no origin constraint was added: a neighbour's emptied it
+    if (Rg.state == Region::Empty) return true;
+    bool active = false;
+    const CellSums cs = integrate(Rg, S, 1.0, nullptr, nullptr, active);
+    if (!(cs.area > 0)) return true;
+  }
+  return false;
+}
+
 /// The cells; with stop_if_empty (a Newton trial, rejected when a cell is empty), the cells
 /// come back unintegrated (mass 0, empty_cells ≥ 1) as soon as one is found empty: a diagram
 /// that hides a target, or, the usual case, a cell of a visible target that misses the
 /// sphere, which only the clipping reveals.
 SphericalPowerCells spherical_cells(const SphericalDomain& domain, const Points3& y,
-                                    const VectorXd& w, bool stop_if_empty) {
+                                    const VectorXd& w, bool stop_if_empty,
+                                    const SphereScreen* screen = nullptr) {
   const bool mesh = domain.kind() == SphericalDomain::Kind::Triangulated;
   const Index n = y.rows();
   if (w.size() != n)
@@ -504,6 +601,15 @@ SphericalPowerCells spherical_cells(const SphericalDomain& domain, const Points3
   // The origin point must not own any of the sphere; when its constraint shows up on a cell
   // boundary (few or very unevenly spread targets), lower its weight: at W0 ≤ max w − 3 its
   // power distance exceeds every target's on S² (|x − y|² ≤ 4), so the loop ends.
+  if (stop_if_empty && screen && screen->ready() && screen_finds_empty_cell(*screen, y, w)) {
+    // Rejected before any diagram is built.
+    R.mass = VectorXd::Zero(n);
+    R.cost = VectorXd::Zero(n);
+    R.centroid = Points3::Constant(n, 3, std::numeric_limits<double>::quiet_NaN());
+    R.empty_cells = 1;
+    R.integration_seconds = seconds_since(t0);
+    return R;
+  }
   for (int attempt = 0;; ++attempt) {
   const double W0 = wmax - 1 + kOriginMargin - attempt;
   R.diagram = build_sphere_diagram(y, w, W0, stop_if_empty && attempt == 0);
@@ -543,44 +649,11 @@ SphericalPowerCells spherical_cells(const SphericalDomain& domain, const Points3
         if (!maybe_by_origin) found_empty.store(true, std::memory_order_relaxed);
       };
       const Vector3d yi = y.row(i).transpose();
-      S.circles.clear();
-      bool empty = false, by_neighbour = false;
-      auto add = [&](const Vector3d& a, double b, Index tag) {
-        // half-space ⟨x, a⟩ ≤ b  ⇔  ⟨x, −a/|a|⟩ ≥ −b/|a|
-        const double la = a.norm();
-        if (!(la > 0)) return;
-        const double c = -b / la;
-        if (c <= -1) return;  // the whole sphere satisfies it
-        if (c >= 1) {
-          empty = true;
-          if (tag != kOriginTag) by_neighbour = true;
-          return;
-        }
-        S.circles.push_back({-a / la, c, std::sqrt((1 - c) * (1 + c)), tag, 1 / (2 * la)});
-      };
-      for (Index k = D.offsets[i]; k < D.offsets[i + 1]; ++k) {
-        const Index j = D.neighbors[k];
-        const Vector3d yj = y.row(j).transpose();
-        // |yⱼ|² − |yᵢ|² as (yⱼ − yᵢ)·(yⱼ + yᵢ): accurate relative to |yⱼ − yᵢ| (add divides by it).
-        const Vector3d a = yj - yi;
-        add(a, 0.5 * (a.dot(yj + yi) + w[i] - w[j]), k);
-      }
-      // Most restrictive first: the region shrinks to the cell after a few clips. The origin's
-      // cap last: wide (it only keeps the origin's region off the sphere), it rarely cuts a
-      // cell, and a cell emptied before it is empty whatever the origin's weight.
-      std::sort(S.circles.begin(), S.circles.end(),
-                [](const Circ& a, const Circ& b) { return a.c > b.c; });
-      add(-yi, 0.5 * (-yi.squaredNorm() + w[i] - W0), kOriginTag);
-      if (empty) {
+      bool by_neighbour = false, origin_applied = false;
+      if (!cut_cell(y, w, i, D.neighbors.data() + D.offsets[i], D.offsets[i + 1] - D.offsets[i],
+                    D.offsets[i], true, W0, S, Rg, by_neighbour, origin_applied)) {
         empty_cell(!by_neighbour);
         continue;
-      }
-      Rg.state = Region::Sphere;
-      Rg.clear();
-      bool origin_applied = false;
-      for (int q = 0; q < static_cast<int>(S.circles.size()) && Rg.state != Region::Empty; ++q) {
-        clip(Rg, q, S);
-        origin_applied |= S.circles[q].tag == kOriginTag;
       }
       bool active = false;
       CellSums cs = integrate(Rg, S, 1.0, mesh ? nullptr : fside.data(),
@@ -716,11 +789,21 @@ SphericalOtResult solve_spherical_ot(const SphericalDomain& domain, const Points
   R.target_mass = nu;
   bool trial = false;  // Newton trials with an empty cell are rejected unintegrated
   const SphericalDomain* source = &domain;  // the density continuation's stage
+  // Trials are screened against the last diagram integrated in full: most trials that the
+  // line search rejects empty a cell that the old neighbours' constraints already empty,
+  // which costs a few hundred cell cuts instead of a 3D triangulation.
+  SphereScreen screen;
   auto evaluate = [&](const VectorXd& ww) {
-    SphericalPowerCells c = spherical_cells(*source, y, ww, trial);
+    SphericalPowerCells c = spherical_cells(*source, y, ww, trial, &screen);
     R.diagram_seconds += c.diagram_seconds;
     R.integration_seconds += c.integration_seconds;
-    ++R.diagrams;
+    if (c.diagram.num_sites > 0) ++R.diagrams;
+    if (c.empty_cells == 0) {
+      screen.offsets = c.diagram.offsets;
+      screen.neighbors = c.diagram.neighbors;
+      screen.w = ww;
+      screen.mass = c.mass;
+    }
     return c;
   };
   VectorXd w = opt.initial_weights.size() == n ? opt.initial_weights : VectorXd::Zero(n);
