@@ -54,6 +54,7 @@ struct VolumeArgs {
   std::string cube_method = "patches";
   bool no_inversion_guard = false;
   bool no_repair = false;
+  bool no_split = false;
   bool untangle_fixed_boundary = false, untangle_current_reference = false;
   bool no_global_untangle = false;
   double global_untangle_theta = VolumePreservingOptions{}.global_untangle_options.theta;
@@ -177,6 +178,10 @@ CommandAction make_volume(CLI::App& app, const GlobalOptions& global) {
   cmd->add_flag("--no-repair", a->no_repair,
                 "When IN is a surface: do not repair self-intersections before tetgen (a "
                 "self-intersecting surface is then an error)");
+  cmd->add_flag("--no-split", a->no_split,
+                "When IN is a surface: keep tetgen's mesh as it is (by default every interior "
+                "edge between two surface vertices is split at its midpoint, so that the "
+                "boundary map alone fixes no tet)");
   cmd->add_option("--tet-output", a->tet_output,
                   "When IN is a surface: also write the tetrahedralized source mesh");
   cmd->add_option("--tetgen-switches", a->switches, "TetGen switches (default pq1.414Y)");
@@ -246,6 +251,7 @@ CommandAction make_volume(CLI::App& app, const GlobalOptions& global) {
       TetrahedralizeOptions to;
       to.switches = a->switches;
       to.repair_self_intersections = !a->no_repair;
+      to.split_spanning_edges = !a->no_split;
       progress(global, a->input + ": closed surface, " + std::to_string(s->num_vertices()) +
                            " vertices; tetrahedralizing with tetgen -" + a->switches);
       TetrahedralizeResult tr = tetrahedralize(*s, to);

@@ -94,6 +94,48 @@ TEST(Tetrahedralize, KeepsSurfaceVerticesAndTriangles) {
   EXPECT_EQ(want, got);
 }
 
+TEST(Tetrahedralize, SplitsEdgesAcrossAThinSlab) {
+  // A disc-like slab (an icosphere squashed to 1/20 of its height): tetgen joins its two
+  // faces by edges across it. By default those are split at their midpoints; the surface
+  // vertices and the enclosed volume stay, and no tet keeps four surface vertices unless all
+  // its edges are surface edges.
+  if (!tetgen_available()) GTEST_SKIP() << "tetgen not installed";
+  IcosphereOptions io;
+  io.subdivisions = 2;
+  SurfaceMesh s = make_icosphere(io);
+  for (Index i = 0; i < s.V.rows(); ++i) s.V(i, 2) *= 0.05;
+  TetrahedralizeOptions keep;
+  keep.split_spanning_edges = false;
+  const TetrahedralizeResult raw = tetrahedralize(s, keep);
+  const TetrahedralizeResult r = tetrahedralize(s);
+  const Index n = s.V.rows();
+  // Interior edges between two surface vertices, counted here: surface edges are the input's.
+  std::set<std::pair<Index, Index>> surface_edges;
+  for (Index f = 0; f < s.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k)
+      surface_edges.insert(std::minmax(s.F(f, k), s.F(f, (k + 1) % 3)));
+  auto spanning = [&](const TetMesh& M) {
+    std::set<std::pair<Index, Index>> out;
+    for (Index t = 0; t < M.num_tets(); ++t)
+      for (int a = 0; a < 4; ++a)
+        for (int b = a + 1; b < 4; ++b) {
+          const auto e = std::minmax(M.T(t, a), M.T(t, b));
+          if (e.first < n && e.second < n && !surface_edges.count(e)) out.insert(e);
+        }
+    return out;
+  };
+  ASSERT_FALSE(spanning(raw.mesh).empty());
+  EXPECT_EQ(raw.split.split_edges, 0);
+  EXPECT_EQ(r.split.split_edges, static_cast<Index>(spanning(raw.mesh).size()));
+  EXPECT_TRUE(spanning(r.mesh).empty());
+  EXPECT_EQ(r.steiner_vertices, raw.steiner_vertices + r.split.split_edges);
+  EXPECT_EQ(r.mesh.V.topRows(n), s.V);
+  const VectorXd v0 = tet_signed_volumes(raw.mesh.V, raw.mesh.T),
+                 v1 = tet_signed_volumes(r.mesh.V, r.mesh.T);
+  EXPECT_GT(v1.minCoeff(), 0);
+  EXPECT_NEAR(v1.sum(), v0.sum(), 1e-12 * v0.sum());
+}
+
 TEST(Tetrahedralize, MissingProgramIsAClearError) {
   TetrahedralizeOptions o;
   o.executable = "brenier-no-such-tetgen-program";
