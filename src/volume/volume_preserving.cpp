@@ -858,16 +858,13 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
     R.ot_iterations += ot.iterations;
     R.ot_seconds += ot.seconds;
     R.ot_continuation_stages += ot.continuation_stages;
-    // A solve that stopped short of the tolerance but close to it is kept, with a warning:
-    // crowded targets put a floor of ~1e-6 under the reachable mass error (a bisector
-    // between targets 1e-8 apart moves by ulp(w)/(2·1e-8)), where the line search then finds
-    // no admissible step. Close: 1e-2 for the first solve, 1e-4 for a correction (which must
-    // improve on the first to be worth its centroids).
+    // A first solve that stopped short of the tolerance but close to it (1e-2) is kept, with
+    // a warning, rather than retried from relaxed targets. A correction must converge: it is
+    // kept only for a better logV, and its mass error would become the map's.
     const bool finite = ot.centroid.rows() == n && ot.centroid.allFinite();
     bool ok = ot.status.ok && finite;
-    if (!ot.status.ok && finite && ot.max_relative_error < (s == 0 ? 1e-2 : 1e-4)) {
-      R.warnings.push_back(std::string(s == 0 ? "OT" : "mass correction " + std::to_string(s)) +
-                           " stopped at max relative mass error " +
+    if (!ot.status.ok && finite && s == 0 && ot.max_relative_error < 1e-2) {
+      R.warnings.push_back("OT stopped at max relative mass error " +
                            std::to_string(ot.max_relative_error) + ": " + ot.status.message);
       ok = true;
     }
