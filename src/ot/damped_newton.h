@@ -260,7 +260,8 @@ decltype(auto) evaluate_weights(Evaluate& evaluate, const VectorXd& w, const Vec
 /// needs its residual only a decade below the tolerance, not at e²). Cholesky: the
 /// first system is factorized and solved exactly, later ones by CG preconditioned with the
 /// factor held; Multigrid: every system by CG preconditioned with the AMG hierarchy held
-/// (built from the first), its finest level smoothing with the current matrix. The preconditioner is rebuilt from the current matrix when CG on
+/// (built from the first), its finest level smoothing with the current matrix. The
+/// preconditioner is rebuilt from the current matrix when CG on
 /// it takes more than 30 (Cholesky) or 40 (multigrid) iterations or, near the solution
 /// (e < 1), when the full step it gave is not admissible (then the step is recomputed:
 /// exactly, or by CG to θ/100, before any damping). `linear`, if given, keeps the
