@@ -3,10 +3,12 @@
 #include "brenier/mesh/tet_refine.h"
 
 #include <algorithm>
-#include <array>
 #include <cstdint>
 #include <utility>
 #include <vector>
+
+#include "brenier/mesh/surface_mesh.h"
+#include "brenier/mesh/topology.h"
 
 namespace brenier {
 namespace {
@@ -18,37 +20,21 @@ Key edge_key(Index a, Index b) {
 }
 
 constexpr int kTetEdges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
-constexpr int kTetFaces[4][3] = {{1, 2, 3}, {0, 2, 3}, {0, 1, 3}, {0, 1, 2}};
 
 }  // namespace
 
 SpanningEdgeSplit split_boundary_spanning_edges(TetMesh& mesh) {
   SpanningEdgeSplit S;
-  const Index m0 = mesh.num_tets();
-  // Boundary faces: the sorted vertex triples that occur once.
-  std::vector<std::array<Index, 3>> faces;
-  faces.reserve(static_cast<std::size_t>(4 * m0));
-  for (Index t = 0; t < m0; ++t)
-    for (const auto& f : kTetFaces) {
-      std::array<Index, 3> a = {mesh.T(t, f[0]), mesh.T(t, f[1]), mesh.T(t, f[2])};
-      std::sort(a.begin(), a.end());
-      faces.push_back(a);
-    }
-  std::sort(faces.begin(), faces.end());
+  // Boundary vertices and edges from the boundary surface (faces used by one tet).
+  std::vector<Index> surface_to_tet;
+  const SurfaceMesh surface = boundary_surface(mesh, &surface_to_tet);
   std::vector<char> on_boundary(static_cast<std::size_t>(mesh.num_vertices()), 0);
+  for (Index v : surface_to_tet) on_boundary[static_cast<std::size_t>(v)] = 1;
   std::vector<Key> boundary_edges;
-  for (std::size_t k = 0; k < faces.size();) {
-    std::size_t e = k + 1;
-    while (e < faces.size() && faces[e] == faces[k]) ++e;
-    if (e - k == 1) {
-      const auto& f = faces[k];
-      for (int r = 0; r < 3; ++r) on_boundary[static_cast<std::size_t>(f[r])] = 1;
-      boundary_edges.push_back(edge_key(f[0], f[1]));
-      boundary_edges.push_back(edge_key(f[0], f[2]));
-      boundary_edges.push_back(edge_key(f[1], f[2]));
-    }
-    k = e;
-  }
+  for (Index f = 0; f < surface.F.rows(); ++f)
+    for (int r = 0; r < 3; ++r)
+      boundary_edges.push_back(
+          edge_key(surface_to_tet[surface.F(f, r)], surface_to_tet[surface.F(f, (r + 1) % 3)]));
   std::sort(boundary_edges.begin(), boundary_edges.end());
   boundary_edges.erase(std::unique(boundary_edges.begin(), boundary_edges.end()),
                        boundary_edges.end());
