@@ -11,6 +11,8 @@
 #include <numeric>
 #include <numbers>
 #include <optional>
+#include <sstream>
+#include <string>
 #include <type_traits>
 #include <utility>
 
@@ -389,7 +391,7 @@ struct InteriorUntangle {
 };
 InteriorUntangle untangle_interior(Work& w, const Points3& shape, const VectorXd& target,
                                    int rings, bool slide, bool current_reference,
-                                   const UntangleOptions& options) {
+                                   const UntangleOptions& options, double order_weight) {
   const Tetrahedra& T = *w.T;
   const Index n = w.X.rows(), m = T.rows();
   InteriorUntangle out;
@@ -460,6 +462,7 @@ InteriorUntangle untangle_interior(Work& w, const Points3& shape, const VectorXd
     sliding.on.assign(nl, -1);
     sliding.center.push_back(Vector3d::Zero());
     sliding.radius.push_back(1.0);
+    sliding.order_weight = order_weight;
     for (Index i = 0; i < nl; ++i)
       if (!fixed[i] && w.boundary[global[i]]) sliding.on[i] = 0, ++out.sliding_vertices;
   }
@@ -939,21 +942,39 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
     if (options.global_untangle) {
       const auto ts = Clock::now();
       const InteriorUntangle iu = untangle_interior(w, shape, target, -1, true, false,
-                                                    options.global_untangle_options);
+                                                    options.global_untangle_options,
+                                                    options.global_untangle_order_weight);
       R.global_untangle = iu.result;
       stage("untangle whole mesh", ts);
       UntangleOptions region = options.global_untangle_options;
       region.max_outer_iterations = options.global_untangle_region_outer;
-      for (int rings : options.global_untangle_rings) {
-        if (w.defects() == 0) break;
+      Index movable = 0;
+      for (Index v = 0; v < n; ++v) movable += !w.vtets[v].empty();
+      auto region_run = [&](int rings, double order_weight) {
         const auto tr = Clock::now();
-        const InteriorUntangle ir = untangle_interior(w, shape, target, std::max(rings, 0),
-                                                      true, false, region);
+        const InteriorUntangle ir =
+            untangle_interior(w, shape, target, std::max(rings, 0), true, false, region, order_weight);
         R.global_untangle.lbfgs_iterations += ir.result.lbfgs_iterations;
         R.global_untangle.outer_iterations += ir.result.outer_iterations;
         R.global_untangle.evaluations += ir.result.evaluations;
         ++R.global_untangle_region_runs;
-        stage("untangle whole-mesh energy, " + std::to_string(rings) + " rings", tr);
+        std::ostringstream name;
+        name << "untangle whole-mesh energy, " << rings << " rings, order weight " << order_weight;
+        stage(name.str(), tr);
+        return ir;
+      };
+      for (int rings : options.global_untangle_rings) {
+        if (w.defects() == 0) break;
+        const Index before = w.defects();
+        const InteriorUntangle ir = region_run(rings, options.boundary_order_weight);
+        // A run that repaired nothing (and so was not kept) under the strong order barrier is
+        // retried under the whole-mesh run's weaker one (armadillo: 13 → 13, then 13 → 0).
+        if (w.defects() >= before &&
+            options.global_untangle_order_weight != options.boundary_order_weight)
+          region_run(rings, options.global_untangle_order_weight);
+        // A region of (nearly) every vertex was the whole mesh: more rings would rerun the
+        // same problem from ε = 1 (man: 184 s, 222 inverted tets before and after).
+        if (ir.free_vertices >= 0.95 * static_cast<double>(movable)) break;
       }
       R.global_untangle.inverted_after = w.inverted();
       R.global_untangle_seconds = elapsed_seconds(ts);
@@ -994,7 +1015,8 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
           if (left_for_c() == 0) break;
           const InteriorUntangle iu =
               untangle_interior(w, shape, target, rings, slide,
-                                options.untangle_current_reference, options.untangle);
+                                options.untangle_current_reference, options.untangle,
+                                options.boundary_order_weight);
           ++R.untangle_passes;
           R.untangle_free_vertices = iu.free_vertices;
           R.untangle_sliding_vertices = iu.sliding_vertices;

@@ -174,6 +174,47 @@ TEST(VolumePreservingRepair, WholeMeshStageAloneLeavesNoInvertedTet) {
   EXPECT_LT(log_final, log_ot);
 }
 
+// An ellipsoid (the ball stretched 6× along x, so its sphere map is conformal, not radial)
+// with a region magnified 64×: the OT map folds boundary faces over along the sphere. In the
+// whole-mesh stage alone (no region runs, no local passes), order elements of weight 1 on
+// the sliding boundary unfold them all and leave no tet inverted; at the untangler's default
+// weight (1e-2) their barrier is too weak and defects remain. Faces and tets recounted from
+// the positions.
+TEST(VolumePreservingRepair, OrderElementsUnfoldTheBoundaryInTheWholeMeshStage) {
+  TetMesh mesh = make_tet_ball({4, 1.0});
+  const std::vector<Index> region =
+      tets_in_sphere(mesh.V, mesh.T, Vector3d(kRegionX, 0, 0), kRegionR);
+  mesh.V.col(0) *= 6;
+  VolumePreservingOptions o;
+  o.tet_importance = tet_importance_from_region(mesh.num_tets(), region, 64);
+  o.local_repair = false;
+  o.polish_sweeps = 0;
+  o.global_untangle_rings = {};
+  o.global_untangle_order_weight = 1.0;
+  const VolumePreservingResult r = volume_preserving_map(mesh, o);
+  ASSERT_GT(recount_folded_boundary_faces(mesh.V, mesh.T, r.image_ot), 0)
+      << "the case no longer folds the boundary";
+  ASSERT_GT(recount_inverted(mesh.V, mesh.T, r.image_ot), 0);
+  EXPECT_EQ(recount_folded_boundary_faces(mesh.V, mesh.T, r.image), 0);
+  EXPECT_EQ(recount_inverted(mesh.V, mesh.T, r.image), 0);
+  EXPECT_EQ(r.folded_boundary_faces, 0);
+  EXPECT_EQ(r.global_untangle.order_inverted_after, 0);
+  EXPECT_EQ(r.global_untangle_region_runs, 0);
+  EXPECT_EQ(r.untangle_moves, 0);
+
+  o.global_untangle_order_weight = 1e-2;
+  const VolumePreservingResult weak = volume_preserving_map(mesh, o);
+  EXPECT_GT(recount_folded_boundary_faces(mesh.V, mesh.T, weak.image) +
+                recount_inverted(mesh.V, mesh.T, weak.image),
+            0);
+
+  // Region runs on what stays folded: 6 rings already hold the whole of this small mesh, so
+  // the 12-ring run (the same problem again) is not run.
+  o.global_untangle_rings = {6, 12};
+  const VolumePreservingResult ringed = volume_preserving_map(mesh, o);
+  EXPECT_EQ(ringed.global_untangle_region_runs, 1);
+}
+
 #ifdef BRENIER_EXE
 TEST(VolumePreservingRepair, CliOutputMeshHasNoInvertedTet) {
   test::TempDir tmp;
