@@ -966,12 +966,21 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
       for (int rings : options.global_untangle_rings) {
         if (w.defects() == 0) break;
         const Index before = w.defects();
-        const InteriorUntangle ir = region_run(rings, options.boundary_order_weight);
-        // A run that repaired nothing (and so was not kept) under the strong order barrier is
-        // retried under the whole-mesh run's weaker one (armadillo: 13 → 13, then 13 → 0).
-        if (w.defects() >= before &&
-            options.global_untangle_order_weight != options.boundary_order_weight)
-          region_run(rings, options.global_untangle_order_weight);
+        const Points3 start = w.X;
+        const InteriorUntangle ir = region_run(rings, options.global_untangle_order_weight);
+        // A run that left boundary faces folded, or repaired nothing, under the weak order
+        // barrier is run again from the same start under the strong one, and the better of
+        // the two kept: on man the weak barrier leaves the boundary folded (227 tets inverted
+        // and 58 faces folded at the end, against 38 and 1), on armadillo and bunny00 the
+        // strong one repairs less (13 → 13 against 13 → 0; 75 → 33 against 75 → 19).
+        if ((w.folded() > 0 || w.defects() >= before) &&
+            options.boundary_order_weight != options.global_untangle_order_weight) {
+          const Points3 weak = w.X;
+          const Index weak_defects = w.defects();
+          w.X = start;
+          region_run(rings, options.boundary_order_weight);
+          if (w.defects() >= weak_defects) w.X = weak;
+        }
         // A region of (nearly) every vertex was the whole mesh: more rings would rerun the
         // same problem from ε = 1 (man: 184 s, 222 inverted tets before and after).
         if (ir.free_vertices >= 0.95 * static_cast<double>(movable)) break;

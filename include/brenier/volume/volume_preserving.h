@@ -24,8 +24,8 @@
 //     so) and the corrections end there;
 //  5. repair of inverted tets (signed image volume ≤ 0). First the whole-mesh stage
 //     (`global_untangle`): the foldover-free energy of Garanzha et al. 2021 over every vertex
-//     (boundary sliding on S², its faces kept unfolded by order elements of weight
-//     `global_untangle_order_weight`, then `boundary_order_weight`), references the input tets scaled to their wanted volumes,
+//     (boundary sliding on S², its faces kept unfolded by order elements; a run that leaves
+//     faces folded is redone with a stronger order barrier), references the input tets scaled to their wanted volumes,
 //     θ = 0.99 toward volume, then the same energy on rings around what is still folded; it
 //     lowers logV as well (hand: 0.52 → 0.15 before the polish). What it leaves goes to passes:
 //     a. kernel moves: rounds over the vertices of inverted tets (after `untangle_rounds`
@@ -163,13 +163,14 @@ struct VolumePreservingOptions {
   }();
   std::vector<int> global_untangle_rings = {6, 12};
   /// Weight of the order elements that keep the sliding boundary unfolded on S² in the
-  /// untangler runs of the repair (SlidingConstraints::order_weight: × the mean tet weight):
-  /// `global_untangle_order_weight` in the whole-mesh run, `boundary_order_weight` in the
-  /// region runs that follow it and in pass c. The OT map folds many boundary faces (man:
-  /// 4 146); on man, region runs with the untangler's default 1e-2 left 227 tets inverted and
-  /// 58 faces folded after the whole repair, against 34 and 0 with 1 (a 20-ε-update 6-ring run:
-  /// 2 709 / 543 against 970 / 12). The whole-mesh run keeps 1e-2: with 1, armadillo's left
-  /// 33 tets inverted instead of 13, and 3 of them and 4 folded faces stayed to the end.
+  /// untangler runs of the repair (SlidingConstraints::order_weight: × the mean tet weight).
+  /// The whole-mesh run and each region run use `global_untangle_order_weight`; a region run
+  /// that leaves boundary faces folded over on S², or repairs nothing, is run again from the
+  /// same start with `boundary_order_weight`, and the better of the two is kept; pass c uses
+  /// `boundary_order_weight`. The OT map folds many boundary faces (man: 4 146): on man the
+  /// weak barrier left 227 tets inverted and 58 faces folded after the whole repair, the
+  /// strong one 38 and 1; on armadillo and bunny00 the strong one repaired less (13 → 13
+  /// against 13 → 0 in the 12-ring run; 75 → 33 against 75 → 19 in the 6-ring run).
   double global_untangle_order_weight = 1e-2;
   double boundary_order_weight = 1.0;
   int global_untangle_region_outer = 100;
