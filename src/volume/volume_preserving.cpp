@@ -953,7 +953,8 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
       auto region_run = [&](int rings, double order_weight) {
         const auto tr = Clock::now();
         const InteriorUntangle ir =
-            untangle_interior(w, shape, target, std::max(rings, 0), true, false, region, order_weight);
+            untangle_interior(w, shape, target, std::max(rings, 0), true, false, region,
+                              order_weight);
         R.global_untangle.lbfgs_iterations += ir.result.lbfgs_iterations;
         R.global_untangle.outer_iterations += ir.result.outer_iterations;
         R.global_untangle.evaluations += ir.result.evaluations;

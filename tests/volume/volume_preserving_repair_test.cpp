@@ -208,10 +208,17 @@ TEST(VolumePreservingRepair, OrderElementsUnfoldTheBoundaryInTheWholeMeshStage) 
                 recount_inverted(mesh.V, mesh.T, weak.image),
             0);
 
-  // Region runs on what stays folded: 6 rings already hold the whole of this small mesh, so
-  // the 12-ring run (the same problem again) is not run.
-  o.global_untangle_rings = {6, 12};
+  // Region runs on what stays folded, cut short (one ε-update each, one weight, so no rerun)
+  // so that defects remain after the first run: 12 rings hold the whole of this small mesh,
+  // so the 24-ring run (the same problem again) is not run.
+  o.global_untangle_rings = {12, 24};
+  o.global_untangle_region_outer = 1;
+  o.boundary_order_weight = o.global_untangle_order_weight;
   const VolumePreservingResult ringed = volume_preserving_map(mesh, o);
+  ASSERT_GT(recount_folded_boundary_faces(mesh.V, mesh.T, ringed.image) +
+                recount_inverted(mesh.V, mesh.T, ringed.image),
+            0)
+      << "the 12-ring run repaired everything: the case no longer exercises the skip";
   EXPECT_EQ(ringed.global_untangle_region_runs, 1);
 }
 

@@ -24,10 +24,11 @@
 //     so) and the corrections end there;
 //  5. repair of inverted tets (signed image volume ≤ 0). First the whole-mesh stage
 //     (`global_untangle`): the foldover-free energy of Garanzha et al. 2021 over every vertex
-//     (boundary sliding on S², its faces kept unfolded by order elements; a run that leaves
-//     faces folded is redone with a stronger order barrier), references the input tets scaled to their wanted volumes,
-//     θ = 0.99 toward volume, then the same energy on rings around what is still folded; it
-//     lowers logV as well (hand: 0.52 → 0.15 before the polish). What it leaves goes to passes:
+//     (boundary sliding on S², its faces kept unfolded by order elements; a region run that
+//     leaves faces folded is redone with a stronger order barrier), references the input tets
+//     scaled to their wanted volumes, θ = 0.99 toward volume, then the same energy on rings
+//     around what is still folded; it lowers logV as well (hand: 0.52 → 0.15 before the
+//     polish). What it leaves goes to passes:
 //     a. kernel moves: rounds over the vertices of inverted tets (after `untangle_rounds`
 //        rounds grown by one ring of neighbours, up to `untangle_max_rings`), each vertex
 //        moved with its neighbours fixed: a star with inverted tets to the maximizer of the
