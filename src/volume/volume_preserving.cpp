@@ -391,7 +391,8 @@ struct InteriorUntangle {
 };
 InteriorUntangle untangle_interior(Work& w, const Points3& shape, const VectorXd& target,
                                    int rings, bool slide, bool current_reference,
-                                   const UntangleOptions& options, double order_weight) {
+                                   const UntangleOptions& options, double order_weight,
+                                   bool keep_only_if_better = true) {
   const Tetrahedra& T = *w.T;
   const Index n = w.X.rows(), m = T.rows();
   InteriorUntangle out;
@@ -477,12 +478,13 @@ InteriorUntangle untangle_interior(Work& w, const Points3& shape, const VectorXd
       if (r > 0) X.row(i) /= r;
     }
   // Kept only if it leaves fewer inverted tets and folded boundary faces (the untangler
-  // returns its best state, which need not beat the start when it cannot untangle).
+  // returns its best state, which need not beat the start when it cannot untangle), unless
+  // the caller judges it after further moves.
   if (!X.allFinite()) return out;
   const Points3 keep = w.X;
   for (Index i = 0; i < nl; ++i)
     if (!fixed[i]) w.X.row(global[i]) = X.row(i);
-  if (w.defects() >= before) w.X = keep;
+  if (keep_only_if_better && w.defects() >= before) w.X = keep;
   return out;
 }
 
@@ -538,6 +540,11 @@ PolishStats polish(Work& w, const VectorXd& target, int sweeps, double tolerance
       if (on_boundary)
         for (const auto& [a, b] : w.fan[v])
           if (x.dot(Vector3d(w.X.row(a)).cross(Vector3d(w.X.row(b)))) > 0) keep.push_back({a, b});
+      double scale = 0;
+      for (Index u : w.nbrs[v]) scale += (w.X.row(u).transpose() - x).norm();
+      scale /= static_cast<double>(w.nbrs[v].size());
+      // A tet stays above a height of 1e-12 of the star's size, far above the rounding of
+      // its volume (at height 0 the two volume formulas may disagree in sign).
       auto energy = [&](const Vector3d& p) {
         if (!on_boundary && !(p.norm() < 1)) return kInf;
         for (const auto& [a, b] : keep)
@@ -545,7 +552,7 @@ PolishStats polish(Work& w, const VectorXd& target, int sweeps, double tolerance
         double e = 0;
         for (const StarTet& s : S) {
           const double vol = s.a.dot(p - s.anchor);
-          if (!(vol > 0)) return kInf;
+          if (!(vol > 1e-12 * scale * s.a.norm())) return kInf;
           if (!(target[s.tet] > 0)) continue;
           const double l = std::log(vol / (target[s.tet] * total));
           e += l * l;
@@ -563,9 +570,6 @@ PolishStats polish(Work& w, const VectorXd& target, int sweeps, double tolerance
         g += 2 * l / vol * s.a;
         H += 2 / (vol * vol) * s.a * s.a.transpose();
       }
-      double scale = 0;
-      for (Index u : w.nbrs[v]) scale += (w.X.row(u).transpose() - x).norm();
-      scale /= static_cast<double>(w.nbrs[v].size());
       // Gauss–Newton step in the vertex's parameters: space (3) or the sphere's tangent
       // plane at x (2; the chart's derivative at u = 0 is [e1 e2] since |x| = 1).
       std::optional<SphereChart> chart;
@@ -941,11 +945,40 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
     // 5. whole-mesh foldover-free stage: every vertex free, the boundary sliding on S²
     if (options.global_untangle) {
       const auto ts = Clock::now();
-      const InteriorUntangle iu = untangle_interior(w, shape, target, -1, true, false,
-                                                    options.global_untangle_options,
-                                                    options.global_untangle_order_weight);
-      R.global_untangle = iu.result;
+      InteriorUntangle iu = untangle_interior(w, shape, target, -1, true, false,
+                                              options.global_untangle_options,
+                                              options.global_untangle_order_weight);
       stage("untangle whole mesh", ts);
+      R.repair_start = "ot";
+      // Many defects left: the same stage from the harmonic image (its boundary is the sphere
+      // map, on S²), the repair going on from whichever leaves fewer (a tie keeps the OT map).
+      // On man the OT map inverts 34 940 tets and folds 4 146 boundary faces where the
+      // harmonic map inverts 7 717 and folds none; from it the whole-mesh stage leaves 1 417
+      // inverted tets against 5 781, and the repair (without step f) ends with 22 against 38.
+      if (options.global_untangle_harmonic_start >= 0 &&
+          static_cast<double>(w.defects()) > options.global_untangle_harmonic_start * m) {
+        const auto th = Clock::now();
+        const Points3 from_ot = w.X;
+        const Index ot_defects = w.defects();
+        w.X = R.harmonic_image;
+        InteriorUntangle ih = untangle_interior(w, shape, target, -1, true, false,
+                                                options.global_untangle_options,
+                                                options.global_untangle_order_weight);
+        stage("untangle whole mesh from the harmonic image", th);
+        // The kept run's figures, with the iterations of both
+        UntangleResult& kept = w.defects() < ot_defects ? ih.result : iu.result;
+        const UntangleResult& other = &kept == &ih.result ? iu.result : ih.result;
+        kept.lbfgs_iterations += other.lbfgs_iterations;
+        kept.outer_iterations += other.outer_iterations;
+        kept.evaluations += other.evaluations;
+        if (&kept == &ih.result) {
+          iu = ih;
+          R.repair_start = "harmonic image";
+        } else {
+          w.X = from_ot;
+        }
+      }
+      R.global_untangle = iu.result;
       UntangleOptions region = options.global_untangle_options;
       region.max_outer_iterations = options.global_untangle_region_outer;
       Index movable = 0;
@@ -1054,8 +1087,7 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
     // 5e. boundary faces folded over on S² although their tets are positive: the boundary
     // pass (its cone constraints keep every boundary face's orientation), then kernel moves
     // for the interior it may have inverted; kept only if fewer tets and faces stay folded.
-    if (options.local_repair && w.folded() > 0) {
-      const auto ts = Clock::now();
+    auto unfold_faces = [&] {
       const Points3 keep = w.X;
       const Index before = w.defects();
       const RepairStats rb = slide_boundary(w, options.untangle_rounds, options.untangle_max_rings);
@@ -1067,7 +1099,48 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
       } else {
         w.X = keep;
       }
+    };
+    if (options.local_repair && w.folded() > 0) {
+      const auto ts = Clock::now();
+      unfold_faces();
       stage("unfold boundary faces", ts);
+    }
+    // 5f. what is left: barrier untangling of rings around it against the image itself (each
+    // tet its own reference; an inverted or nearly flat one a regular tet of its |volume|),
+    // then kernel moves and 5e, the three kept together only if fewer defects remain.
+    if (options.local_repair && options.image_untangle && w.defects() > 0) {
+      const auto ts = Clock::now();
+      UntangleOptions u = options.untangle;
+      u.max_outer_iterations = options.image_untangle_outer;
+      const double floor = 1e-3 * target.mean();
+      for (int round = 0; round < kRepairRounds && w.defects() > 0; ++round) {
+        bool helped = false;
+        for (int rings : {2, 3, 4}) {
+          if (w.defects() == 0) break;
+          const Points3 keep = w.X;
+          const Index before = w.defects();
+          VectorXd volume(m);
+          for (Index t = 0; t < m; ++t) volume[t] = std::max(std::abs(signed_volume(keep, T, t)), floor);
+          const InteriorUntangle iu =
+              untangle_interior(w, keep, volume, rings, options.untangle_slide_boundary, false, u,
+                                options.boundary_order_weight, false);
+          ++R.image_untangle_runs;
+          R.untangle_lbfgs_iterations += iu.result.lbfgs_iterations;
+          if (w.inverted() > 0) {
+            const RepairStats rs = untangle(w, options.untangle_rounds, options.untangle_max_rings);
+            R.untangle_moves += rs.moves;
+          }
+          if (w.folded() > 0) unfold_faces();
+          if (w.defects() < before) {
+            helped = true;
+            ++R.image_untangle_kept;
+          } else {
+            w.X = keep;
+          }
+        }
+        if (!helped) break;
+      }
+      stage("untangle against the image", ts);
     }
     R.repair_seconds = elapsed_seconds(tu);
   }
@@ -1083,11 +1156,25 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
     // share until every group is within share_tolerance.
     if (!groups.empty()) {
       VectorXd target = q;
+      Points3 best = w.X;
+      double best_worst = kInf;
       for (int round = 0;; ++round) {
         R.importance_shares = group_shares(w.X, T, q, groups);
         double worst = 0;
         for (const ImportanceGroupShare& g : R.importance_shares)
           worst = std::max(worst, std::abs(g.achieved / g.wanted - 1));
+        // A round that did not bring the worst share 10 % closer is undone and ends the
+        // balancing: where the polish cannot move the shares, scaled targets compound round
+        // after round and squeeze tets towards flat (a stretched ball with a 64× region,
+        // repaired without the whole-mesh stage: the worst share error 2.52 → 2.40 → 2.39 …
+        // while logV went 0.39 → 2.16 → 12.6, and 8 tets inverted at rounding level).
+        if (!(worst < 0.9 * best_worst) && worst > options.share_tolerance) {
+          w.X = best;
+          R.importance_shares = group_shares(w.X, T, q, groups);
+          break;
+        }
+        best_worst = worst;
+        best = w.X;
         if (worst <= options.share_tolerance || round >= options.share_rounds) break;
         ++R.share_rounds;
         for (Index t = 0; t < m; ++t) {

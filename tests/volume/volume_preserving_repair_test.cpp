@@ -191,6 +191,7 @@ TEST(VolumePreservingRepair, OrderElementsUnfoldTheBoundaryInTheWholeMeshStage) 
   o.polish_sweeps = 0;
   o.global_untangle_rings = {};
   o.global_untangle_order_weight = 1.0;
+  o.global_untangle_harmonic_start = -1;  // the stage from the OT map alone
   const VolumePreservingResult r = volume_preserving_map(mesh, o);
   ASSERT_GT(recount_folded_boundary_faces(mesh.V, mesh.T, r.image_ot), 0)
       << "the case no longer folds the boundary";
@@ -220,6 +221,98 @@ TEST(VolumePreservingRepair, OrderElementsUnfoldTheBoundaryInTheWholeMeshStage) 
             0)
       << "the 12-ring run repaired everything: the case no longer exercises the skip";
   EXPECT_EQ(ringed.global_untangle_region_runs, 1);
+}
+
+/// The ellipsoid of the test above (the ball stretched 6× along x) and options that magnify
+/// the region of the ball k×.
+struct StretchedBall {
+  TetMesh mesh;
+  VolumePreservingOptions options;
+};
+StretchedBall stretched_ball(double k) {
+  StretchedBall c{make_tet_ball({4, 1.0}), {}};
+  const std::vector<Index> region =
+      tets_in_sphere(c.mesh.V, c.mesh.T, Vector3d(kRegionX, 0, 0), kRegionR);
+  c.mesh.V.col(0) *= 6;
+  c.options.tet_importance = tet_importance_from_region(c.mesh.num_tets(), region, k);
+  return c;
+}
+
+/// The map r.image of `mesh` recounted from its positions: no tet inverted, no boundary face
+/// folded over on the sphere, the boundary on S² and every vertex in the closed ball.
+void expect_fold_free_ball_map(const TetMesh& mesh, const VolumePreservingResult& r) {
+  EXPECT_EQ(recount_inverted(mesh.V, mesh.T, r.image), 0);
+  EXPECT_EQ(recount_folded_boundary_faces(mesh.V, mesh.T, r.image), 0);
+  EXPECT_EQ(r.inverted_tets, 0);
+  EXPECT_EQ(r.folded_boundary_faces, 0);
+  std::vector<Index> bnd;
+  (void)boundary_surface(mesh, &bnd);
+  for (Index b : bnd) EXPECT_NEAR(r.image.row(b).norm(), 1.0, 1e-12);
+  for (Index i = 0; i < r.image.rows(); ++i) EXPECT_LE(r.image.row(i).norm(), 1.0 + 1e-12);
+}
+
+// The whole-mesh stage alone at the weak order barrier: from the OT map it leaves defects;
+// run from the harmonic image too, the repair goes on from that start, which leaves none.
+// Defects recounted from the positions.
+TEST(VolumePreservingRepair, WholeMeshStageGoesOnFromTheStartWithFewerDefects) {
+  auto [mesh, o] = stretched_ball(64);
+  o.local_repair = false;
+  o.polish_sweeps = 0;
+  o.global_untangle_rings = {};
+  o.global_untangle_order_weight = 1e-2;
+  o.global_untangle_harmonic_start = -1;
+  const VolumePreservingResult from_ot = volume_preserving_map(mesh, o);
+  const Index ot_defects = recount_inverted(mesh.V, mesh.T, from_ot.image) +
+                           recount_folded_boundary_faces(mesh.V, mesh.T, from_ot.image);
+  ASSERT_GT(ot_defects, 0) << "the case no longer leaves defects from the OT map";
+  EXPECT_EQ(from_ot.repair_start, "ot");
+  // The harmonic image of this ellipsoid inverts tets too: the start is not fold-free.
+  ASSERT_GT(recount_inverted(mesh.V, mesh.T, from_ot.harmonic_image), 0);
+
+  o.global_untangle_harmonic_start = 0;
+  const VolumePreservingResult both = volume_preserving_map(mesh, o);
+  EXPECT_EQ(both.repair_start, "harmonic image");
+  expect_fold_free_ball_map(mesh, both);
+  // The OT map itself is unchanged; the start only changes what the repair works on.
+  EXPECT_EQ(both.image_ot, from_ot.image_ot);
+}
+
+// Without the whole-mesh stage, passes a–e leave boundary faces folded over on the sphere on
+// the ellipsoid with a 256× region; step f (untangling against the image, then kernel moves)
+// unfolds them and inverts no tet. Recounted from the positions.
+TEST(VolumePreservingRepair, UntanglingAgainstTheImageRepairsWhatThePassesLeave) {
+  auto [mesh, o] = stretched_ball(256);
+  o.global_untangle = false;
+  o.image_untangle = false;
+  const VolumePreservingResult without = volume_preserving_map(mesh, o);
+  ASSERT_GT(recount_inverted(mesh.V, mesh.T, without.image) +
+                recount_folded_boundary_faces(mesh.V, mesh.T, without.image),
+            0)
+      << "passes a-e repair everything: the case no longer exercises step f";
+  EXPECT_EQ(without.image_untangle_runs, 0);
+
+  o.image_untangle = true;
+  const VolumePreservingResult with = volume_preserving_map(mesh, o);
+  expect_fold_free_ball_map(mesh, with);
+  EXPECT_GE(with.image_untangle_kept, 1);
+  EXPECT_LE(with.image_untangle_kept, with.image_untangle_runs);
+}
+
+// Share balancing stops where it cannot bring the shares closer: on the ellipsoid with a 64×
+// region and no whole-mesh stage the polish cannot give the region its share, and scaled
+// targets compounding round after round squeezed tets flat (logV 12.6, 8 tets inverted at
+// rounding level). Now no tet is inverted and logV stays that of the plain polish.
+TEST(VolumePreservingRepair, ShareBalancingStopsWhereItCannotHelp) {
+  auto [mesh, o] = stretched_ball(64);
+  o.global_untangle = false;
+  o.share_rounds = 0;
+  const VolumePreservingResult plain = volume_preserving_map(mesh, o);
+  o.share_rounds = 12;
+  const VolumePreservingResult balanced = volume_preserving_map(mesh, o);
+  EXPECT_EQ(recount_inverted(mesh.V, mesh.T, balanced.image), 0);
+  EXPECT_LE(recomputed_log_volume(mesh, o.tet_importance, balanced.image),
+            recomputed_log_volume(mesh, o.tet_importance, plain.image) + 1e-9);
+  EXPECT_LT(balanced.share_rounds, 12);
 }
 
 #ifdef BRENIER_EXE

@@ -28,7 +28,9 @@
 //     leaves faces folded is redone with a stronger order barrier), references the input tets
 //     scaled to their wanted volumes, θ = 0.99 toward volume, then the same energy on rings
 //     around what is still folded; it lowers logV as well (hand: 0.52 → 0.15 before the
-//     polish). What it leaves goes to passes:
+//     polish). The whole-mesh run is made from the harmonic image too, and the rest of the
+//     repair goes on from whichever leaves fewer defects (`global_untangle_harmonic_start`,
+//     `repair_start`). What it leaves goes to passes:
 //     a. kernel moves: rounds over the vertices of inverted tets (after `untangle_rounds`
 //        rounds grown by one ring of neighbours, up to `untangle_max_rings`), each vertex
 //        moved with its neighbours fixed: a star with inverted tets to the maximizer of the
@@ -59,7 +61,12 @@
 //        stay inverted (20 ε-updates of 100 L-BFGS steps at most; not run again when it
 //        helped nothing);
 //     d. kernel moves again; b–d are repeated (6 rounds at most) while a round lowers the
-//        number of inverted tets.
+//        number of inverted tets;
+//     e. boundary faces still folded over on S²: pass b for every boundary vertex, then
+//        kernel moves, kept only if fewer defects remain;
+//     f. what is still left (`image_untangle`): the untangler of c on 2, 3, 4 rings with the
+//        current image as every tet's reference, then kernel moves and e, kept together only
+//        if fewer defects remain, in rounds while one helps.
 //     The boundary stays on S² throughout (b and c move it on S², exactly: c's sliding
 //     vertices are projected radially at the end). What cannot be
 //     repaired is counted in `inverted_tets` (`inverted_boundary_tets`: of them, those with
@@ -163,6 +170,16 @@ struct VolumePreservingOptions {
     return u;
   }();
   std::vector<int> global_untangle_rings = {6, 12};
+  /// When the whole-mesh stage from the OT map leaves more than this fraction of the tets
+  /// inverted or folded (boundary faces), it is run from the harmonic image too, and the
+  /// repair goes on from whichever of the two leaves fewer (a tie keeps the OT map;
+  /// `repair_start` says which); negative: never. Where the OT map folds far more than the
+  /// harmonic map (man: 34 940 inverted tets and 4 146 folded faces against 7 717 and 0), the
+  /// stage from the harmonic image leaves fewer (1 417 against 5 781, 3.9 % of the tets).
+  /// Where the stage from the OT map leaves few, the crushed harmonic image rarely does
+  /// better (armadillo: 13 left, 0.006 %; from its harmonic image, logV 9.2, nothing was
+  /// repaired in 106 s).
+  double global_untangle_harmonic_start = 1e-3;
   /// Weight of the order elements that keep the sliding boundary unfolded on S² in the
   /// untangler runs of the repair (SlidingConstraints::order_weight: × the mean tet weight).
   /// The whole-mesh run and each region run use `global_untangle_order_weight`; a region run
@@ -188,6 +205,16 @@ struct VolumePreservingOptions {
   /// against 0.175); on man it is 3× faster (457 s against 1 321 s) but leaves 1 420 inverted
   /// against 1 316.
   bool untangle_current_reference = false;
+  /// Repair, step 5f, for what passes a–e leave: the vertices within 2, 3, 4 rings of the
+  /// defects untangled (boundary sliding as in c, order weight `boundary_order_weight`) with
+  /// each tet's reference its own current shape (an inverted or flat tet: the regular tet of
+  /// its |volume|, at least 1e-3 of the mean wanted one), up to `image_untangle_outer`
+  /// ε-updates, then kernel moves and step e; the three kept together only if fewer inverted
+  /// tets and folded faces remain, in rounds while one helps. Against the image, not the
+  /// wanted volumes, it moves only what the defects need; the untangler alone often leaves a
+  /// few tets flat (det J ≈ −1e-7) that the kernel moves then lift (man: 23 defects → 4).
+  bool image_untangle = true;
+  int image_untangle_outer = 300;
   /// Repair, kernel moves (steps 5a, b, d): rounds over the bad vertices before the set is grown
   /// by one ring.
   int untangle_rounds = 20;
@@ -213,8 +240,9 @@ struct ImportanceGroupShare {
 
 /// One stage of the pipeline measured on its image.
 struct VolumePreservingStage {
-  std::string name;  ///< "harmonic", "ot", "ot+correction k", "untangle local moves", "untangle
-                     ///< boundary", "untangle interior", "polish (k sweeps)"
+  std::string name;  ///< "harmonic", "ot", "ot+correction k", "untangle whole mesh", "untangle
+                     ///< local moves", "untangle boundary", "untangle interior", "untangle
+                     ///< against the image", "polish (k sweeps)", …
   double log_volume_mean = 0, log_volume_sd = 0;
   Index inverted_tets = 0;           ///< signed image volume ≤ 0
   double ot_max_relative_error = 0;  ///< OT stages
@@ -275,7 +303,12 @@ struct VolumePreservingResult {
   UntangleResult global_untangle;
   int global_untangle_region_runs = 0;
   double global_untangle_seconds = 0;
-  long untangle_moves = 0;           ///< kernel moves of steps 5a and 5d
+  /// "ot" or "harmonic image": the start the repair went on from after the whole-mesh stage
+  /// (`global_untangle_harmonic_start`; empty when the stage did not run).
+  std::string repair_start;
+  int image_untangle_runs = 0;       ///< untangler runs of step 5f
+  int image_untangle_kept = 0;       ///< of those, kept (fewer defects after them)
+  long untangle_moves = 0;           ///< kernel moves of steps 5a, 5d and 5f
   int untangle_rings = 0;            ///< rings the set of those moves was grown by
   long polish_moves = 0;
   int polish_sweeps = 0;     ///< all polish sweeps, share-balancing rounds included
