@@ -966,12 +966,13 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
                                                 options.global_untangle_order_weight);
         stage("untangle whole mesh from the harmonic image", th);
         // The kept run's figures, with the iterations of both
-        UntangleResult& kept = w.defects() < ot_defects ? ih.result : iu.result;
-        const UntangleResult& other = &kept == &ih.result ? iu.result : ih.result;
+        const bool harmonic_better = w.defects() < ot_defects;
+        UntangleResult& kept = harmonic_better ? ih.result : iu.result;
+        const UntangleResult& other = harmonic_better ? iu.result : ih.result;
         kept.lbfgs_iterations += other.lbfgs_iterations;
         kept.outer_iterations += other.outer_iterations;
         kept.evaluations += other.evaluations;
-        if (&kept == &ih.result) {
+        if (harmonic_better) {
           iu = ih;
           R.repair_start = "harmonic image";
         } else {
@@ -1169,8 +1170,7 @@ VolumePreservingResult volume_preserving_map(const TetMesh& mesh, const Boundary
         // repaired without the whole-mesh stage: the worst share error 2.52 → 2.40 → 2.39 …
         // while logV went 0.39 → 2.16 → 12.6, and 8 tets inverted at rounding level).
         if (!(worst < 0.9 * best_worst) && worst > options.share_tolerance) {
-          w.X = best;
-          R.importance_shares = group_shares(w.X, T, q, groups);
+          w.X = best;  // its shares are recomputed below
           break;
         }
         best_worst = worst;

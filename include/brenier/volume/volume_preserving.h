@@ -28,9 +28,10 @@
 //     leaves faces folded is redone with a stronger order barrier), references the input tets
 //     scaled to their wanted volumes, θ = 0.99 toward volume, then the same energy on rings
 //     around what is still folded; it lowers logV as well (hand: 0.52 → 0.15 before the
-//     polish). The whole-mesh run is made from the harmonic image too, and the rest of the
-//     repair goes on from whichever leaves fewer defects (`global_untangle_harmonic_start`,
-//     `repair_start`). What it leaves goes to passes:
+//     polish). When the whole-mesh run leaves more than 0.1 % of the tets defective, it is
+//     made from the harmonic image too, and the rest of the repair goes on from whichever
+//     leaves fewer defects (`global_untangle_harmonic_start`, `repair_start`). What it leaves
+//     goes to passes:
 //     a. kernel moves: rounds over the vertices of inverted tets (after `untangle_rounds`
 //        rounds grown by one ring of neighbours, up to `untangle_max_rings`), each vertex
 //        moved with its neighbours fixed: a star with inverted tets to the maximizer of the
@@ -212,7 +213,7 @@ struct VolumePreservingOptions {
   /// ε-updates, then kernel moves and step e; the three kept together only if fewer inverted
   /// tets and folded faces remain, in rounds while one helps. Against the image, not the
   /// wanted volumes, it moves only what the defects need; the untangler alone often leaves a
-  /// few tets flat (det J ≈ −1e-7) that the kernel moves then lift (man: 23 defects → 4).
+  /// few tets flat (det J ≈ −1e-7) that the kernel moves then lift (man: 22 inverted → 2).
   bool image_untangle = true;
   int image_untangle_outer = 300;
   /// Repair, kernel moves (steps 5a, b, d): rounds over the bad vertices before the set is grown
@@ -296,7 +297,7 @@ struct VolumePreservingResult {
   int untangle_passes = 0;           ///< interior untangler runs (step 5c)
   Index untangle_free_vertices = 0;  ///< free vertices of the last of them
   Index untangle_sliding_vertices = 0;  ///< of those, boundary vertices sliding on S²
-  long untangle_lbfgs_iterations = 0;
+  long untangle_lbfgs_iterations = 0;  ///< L-BFGS steps of the untangler runs of steps 5c and 5f
   /// The whole-mesh stage (`global_untangle`; default-constructed when it did not run): the
   /// whole-mesh run's figures, with the region runs' iterations and evaluations added and
   /// inverted_after the image's inverted tets after them all.
