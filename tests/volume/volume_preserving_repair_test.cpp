@@ -174,6 +174,21 @@ TEST(VolumePreservingRepair, WholeMeshStageAloneLeavesNoInvertedTet) {
   EXPECT_LT(log_final, log_ot);
 }
 
+/// An ellipsoid (the ball stretched 6× along x) and options that magnify the region of the
+/// ball k×.
+struct StretchedBall {
+  TetMesh mesh;
+  VolumePreservingOptions options;
+};
+StretchedBall stretched_ball(double k) {
+  StretchedBall c{make_tet_ball({4, 1.0}), {}};
+  const std::vector<Index> region =
+      tets_in_sphere(c.mesh.V, c.mesh.T, Vector3d(kRegionX, 0, 0), kRegionR);
+  c.mesh.V.col(0) *= 6;
+  c.options.tet_importance = tet_importance_from_region(c.mesh.num_tets(), region, k);
+  return c;
+}
+
 // An ellipsoid (the ball stretched 6× along x, so its sphere map is conformal, not radial)
 // with a region magnified 64×: the OT map folds boundary faces over along the sphere. In the
 // whole-mesh stage alone (no region runs, no local passes), order elements of weight 1 on
@@ -181,12 +196,7 @@ TEST(VolumePreservingRepair, WholeMeshStageAloneLeavesNoInvertedTet) {
 // weight (1e-2) their barrier is too weak and defects remain. Faces and tets recounted from
 // the positions.
 TEST(VolumePreservingRepair, OrderElementsUnfoldTheBoundaryInTheWholeMeshStage) {
-  TetMesh mesh = make_tet_ball({4, 1.0});
-  const std::vector<Index> region =
-      tets_in_sphere(mesh.V, mesh.T, Vector3d(kRegionX, 0, 0), kRegionR);
-  mesh.V.col(0) *= 6;
-  VolumePreservingOptions o;
-  o.tet_importance = tet_importance_from_region(mesh.num_tets(), region, 64);
+  auto [mesh, o] = stretched_ball(64);
   o.local_repair = false;
   o.polish_sweeps = 0;
   o.global_untangle_rings = {};
@@ -221,21 +231,6 @@ TEST(VolumePreservingRepair, OrderElementsUnfoldTheBoundaryInTheWholeMeshStage) 
             0)
       << "the 12-ring run repaired everything: the case no longer exercises the skip";
   EXPECT_EQ(ringed.global_untangle_region_runs, 1);
-}
-
-/// The ellipsoid of the test above (the ball stretched 6× along x) and options that magnify
-/// the region of the ball k×.
-struct StretchedBall {
-  TetMesh mesh;
-  VolumePreservingOptions options;
-};
-StretchedBall stretched_ball(double k) {
-  StretchedBall c{make_tet_ball({4, 1.0}), {}};
-  const std::vector<Index> region =
-      tets_in_sphere(c.mesh.V, c.mesh.T, Vector3d(kRegionX, 0, 0), kRegionR);
-  c.mesh.V.col(0) *= 6;
-  c.options.tet_importance = tet_importance_from_region(c.mesh.num_tets(), region, k);
-  return c;
 }
 
 /// The map r.image of `mesh` recounted from its positions: no tet inverted, no boundary face
